@@ -1,0 +1,403 @@
+"""Outward-rounded interval arithmetic for Numba kernels.
+
+An interval is a pair ``(lo, hi)`` of float64. Invariants (as in
+IntervalArithmetic.jl's ``BareInterval``):
+
+* a non-empty interval has ``lo <= hi``, ``lo < +inf`` and ``hi > -inf``;
+  unbounded ends are stored as ``-inf`` / ``+inf`` and mean "no bound";
+* the empty set is stored as ``(nan, nan)``; no other NaN bound occurs.
+
+Rounding
+--------
+Every operation computes its bounds in round-to-nearest and then moves the
+lower bound one float down and the upper bound one float up with
+:func:`_dn` / :func:`_up` (``nextafter``), IntervalArithmetic.jl's ``:ulp``
+mode. Round-to-nearest errs by at most half an ulp, so one step outwards
+always encloses the exact bound; the FPU mode is never touched (Numba cannot
+set it, and a changed mode would leak into NumPy). The price is one ulp of
+width even where the operation was exact; the rejected alternative, TwoSum /
+TwoProd error-free transforms, would need an FMA that Numba does not expose
+portably. Results that are exact by construction (a product with a zero
+factor, the clamps 0 and +-1 of sqrt, sin and cos) are not widened.
+
+sin and cos
+-----------
+We assume the platform libm returns ``sin`` and ``cos`` within 1 ulp of the
+true value for every finite argument (glibc documents at most 1 ulp for both
+on x86-64, with exact argument reduction). Each endpoint value is widened by
+:data:`TRIG_ULPS` = 2 ulps, covering that bound with a margin. Whether an
+extremum ``k pi/2`` lies inside ``[lo, hi]`` is decided with the float value
+of pi and a relative safety margin of 1e-12 that can only make the test answer
+"yes" more often (including an extremum that is not there only widens the
+result); arguments beyond 2**40 in magnitude give ``[-1, 1]``.
+"""
+import math
+
+import numpy as np
+
+from ._jit import jit
+
+EMPTY = (math.nan, math.nan)
+ENTIRE = (-math.inf, math.inf)
+#: ulps of widening applied to each libm sin/cos value (see module notes)
+TRIG_ULPS = 2
+_TRIG_BIG = 2.0 ** 40
+
+
+# --- the rounding primitive ------------------------------------------------
+@jit
+def _dn(x):
+    """The float just below ``x`` (``-inf`` stays ``-inf``)."""
+    return np.nextafter(x, -np.inf)
+
+
+@jit
+def _up(x):
+    """The float just above ``x`` (``+inf`` stays ``+inf``)."""
+    return np.nextafter(x, np.inf)
+
+
+@jit
+def is_empty(a):
+    return math.isnan(a[0])
+
+
+# --- arithmetic -------------------------------------------------------------
+@jit
+def add(a, b):
+    """``a + b``, outward rounded."""
+    if math.isnan(a[0]) or math.isnan(b[0]):
+        return EMPTY
+    return (_dn(a[0] + b[0]), _up(a[1] + b[1]))
+
+
+@jit
+def neg(a):
+    """``-a`` (exact)."""
+    return (-a[1], -a[0])
+
+
+@jit
+def sub(a, b):
+    """``a - b``, outward rounded."""
+    if math.isnan(a[0]) or math.isnan(b[0]):
+        return EMPTY
+    return (_dn(a[0] - b[1]), _up(a[1] - b[0]))
+
+
+@jit
+def _mul_dn(x, y):
+    # 0 * anything is 0 in set-based semantics (0 * inf is NaN in IEEE 754)
+    if x == 0.0 or y == 0.0:
+        return 0.0
+    return _dn(x * y)
+
+
+@jit
+def _mul_up(x, y):
+    if x == 0.0 or y == 0.0:
+        return 0.0
+    return _up(x * y)
+
+
+@jit
+def mul(a, b):
+    """``a * b``, outward rounded (min / max of the four end products)."""
+    if math.isnan(a[0]) or math.isnan(b[0]):
+        return EMPTY
+    lo = min(min(_mul_dn(a[0], b[0]), _mul_dn(a[0], b[1])),
+             min(_mul_dn(a[1], b[0]), _mul_dn(a[1], b[1])))
+    hi = max(max(_mul_up(a[0], b[0]), _mul_up(a[0], b[1])),
+             max(_mul_up(a[1], b[0]), _mul_up(a[1], b[1])))
+    return (lo, hi)
+
+
+@jit
+def scale(c, a):
+    """``c * a`` for a float ``c`` taken as exact."""
+    return mul((c, c), a)
+
+
+@jit
+def _div_dn(x, y):
+    if x == 0.0:
+        return 0.0
+    q = x / y
+    if q == 0.0:  # finite / inf, exact
+        return 0.0
+    return _dn(q)
+
+
+@jit
+def _div_up(x, y):
+    if x == 0.0:
+        return 0.0
+    q = x / y
+    if q == 0.0:
+        return 0.0
+    return _up(q)
+
+
+@jit
+def div(a, b):
+    """``a / b`` with IEEE 1788 bare-interval semantics.
+
+    A divisor containing 0 gives the hull of the quotient set: the empty set
+    for ``b = [0, 0]``, a half-line when 0 is an end of ``b`` and ``a`` has
+    one sign, the whole line otherwise.
+    """
+    if math.isnan(a[0]) or math.isnan(b[0]):
+        return EMPTY
+    alo, ahi = a
+    blo, bhi = b
+    if blo == 0.0 and bhi == 0.0:
+        return EMPTY
+    if blo > 0.0:
+        if alo >= 0.0:
+            return (_div_dn(alo, bhi), _div_up(ahi, blo))
+        if ahi <= 0.0:
+            return (_div_dn(alo, blo), _div_up(ahi, bhi))
+        return (_div_dn(alo, blo), _div_up(ahi, blo))
+    if bhi < 0.0:
+        if alo >= 0.0:
+            return (_div_dn(ahi, bhi), _div_up(alo, blo))
+        if ahi <= 0.0:
+            return (_div_dn(ahi, blo), _div_up(alo, bhi))
+        return (_div_dn(ahi, bhi), _div_up(alo, bhi))
+    # 0 in b
+    if alo <= 0.0 <= ahi:
+        return ENTIRE
+    if blo == 0.0:  # b = [0, bhi], bhi > 0
+        if ahi < 0.0:
+            return (-math.inf, _div_up(ahi, bhi))
+        return (_div_dn(alo, bhi), math.inf)
+    if bhi == 0.0:  # b = [blo, 0], blo < 0
+        if ahi < 0.0:
+            return (_div_dn(ahi, blo), math.inf)
+        return (-math.inf, _div_up(alo, blo))
+    return ENTIRE
+
+
+@jit
+def _pow_up(x, n):
+    # x >= 0: upper bound of x**n by n-1 up-rounded products
+    if n == 0:
+        return 1.0
+    p = x
+    for _ in range(n - 1):
+        p = _mul_up(p, x)
+    return p
+
+
+@jit
+def _pow_dn(x, n):
+    if n == 0:
+        return 1.0
+    p = x
+    for _ in range(n - 1):
+        p = _mul_dn(p, x)
+    return max(p, 0.0)
+
+
+@jit
+def pown(a, n):
+    """``a ** n`` for an integer ``n``; even powers are tight (never < 0)."""
+    if math.isnan(a[0]):
+        return EMPTY
+    if n == 0:
+        return (1.0, 1.0)
+    if n < 0:
+        return div((1.0, 1.0), pown(a, -n))
+    lo, hi = a
+    if n % 2 == 0:
+        if lo >= 0.0:
+            return (_pow_dn(lo, n), _pow_up(hi, n))
+        if hi <= 0.0:
+            return (_pow_dn(-hi, n), _pow_up(-lo, n))
+        m = max(-lo, hi)
+        return (0.0, _pow_up(m, n))
+    # odd: increasing
+    if lo >= 0.0:
+        plo = _pow_dn(lo, n)
+    else:
+        plo = -_pow_up(-lo, n)
+    if hi >= 0.0:
+        phi = _pow_up(hi, n)
+    else:
+        phi = -_pow_dn(-hi, n)
+    return (plo, phi)
+
+
+@jit
+def sqr(a):
+    """``a ** 2``, tight."""
+    return pown(a, 2)
+
+
+@jit
+def sqrt(a):
+    """Square root over ``a`` intersected with ``[0, inf)``."""
+    if math.isnan(a[0]) or a[1] < 0.0:
+        return EMPTY
+    lo = max(a[0], 0.0)
+    rlo = max(_dn(math.sqrt(lo)), 0.0) if lo > 0.0 else 0.0
+    return (rlo, _up(math.sqrt(a[1])))
+
+
+@jit
+def _trig_dn(v):
+    for _ in range(TRIG_ULPS):
+        v = _dn(v)
+    return max(v, -1.0)
+
+
+@jit
+def _trig_up(v):
+    for _ in range(TRIG_ULPS):
+        v = _up(v)
+    return min(v, 1.0)
+
+
+@jit
+def _contains_point(lo, hi, offset, period):
+    # does [lo, hi] possibly contain offset + k * period for an integer k?
+    # The margin makes the answer "yes" when in doubt (sound, only wider).
+    margin = 1e-12 * (1.0 + max(abs(lo), abs(hi)))
+    k = math.ceil((lo - margin - offset) / period)
+    return offset + k * period <= hi + margin
+
+
+@jit
+def cos(a):
+    """Enclosure of ``cos`` over ``a`` (libm error covered, see notes)."""
+    if math.isnan(a[0]):
+        return EMPTY
+    lo, hi = a
+    if (hi - lo >= 2.0 * math.pi or not math.isfinite(lo) or not math.isfinite(hi)
+            or max(abs(lo), abs(hi)) > _TRIG_BIG):
+        return (-1.0, 1.0)
+    clo = math.cos(lo)
+    chi = math.cos(hi)
+    rlo = _trig_dn(min(clo, chi))
+    rhi = _trig_up(max(clo, chi))
+    if _contains_point(lo, hi, 0.0, 2.0 * math.pi):
+        rhi = 1.0
+    if _contains_point(lo, hi, math.pi, 2.0 * math.pi):
+        rlo = -1.0
+    return (rlo, rhi)
+
+
+@jit
+def sin(a):
+    """Enclosure of ``sin`` over ``a`` (libm error covered, see notes)."""
+    if math.isnan(a[0]):
+        return EMPTY
+    lo, hi = a
+    if (hi - lo >= 2.0 * math.pi or not math.isfinite(lo) or not math.isfinite(hi)
+            or max(abs(lo), abs(hi)) > _TRIG_BIG):
+        return (-1.0, 1.0)
+    slo = math.sin(lo)
+    shi = math.sin(hi)
+    rlo = _trig_dn(min(slo, shi))
+    rhi = _trig_up(max(slo, shi))
+    if _contains_point(lo, hi, 0.5 * math.pi, 2.0 * math.pi):
+        rhi = 1.0
+    if _contains_point(lo, hi, -0.5 * math.pi, 2.0 * math.pi):
+        rlo = -1.0
+    return (rlo, rhi)
+
+
+# --- three-valued sign -----------------------------------------------------
+@jit
+def sign(a):
+    """+1 if ``a > 0`` certainly, -1 if ``a < 0`` certainly, else 0."""
+    if math.isnan(a[0]):
+        return 0
+    if a[0] > 0.0:
+        return 1
+    if a[1] < 0.0:
+        return -1
+    return 0
+
+
+# --- polynomials given as arrays -------------------------------------------
+@jit
+def power_table(vlo, vhi, dmax, plo, phi):
+    """Enclosures of ``v_j ** e`` for every variable and ``e <= dmax``."""
+    for j in range(vlo.shape[0]):
+        for e in range(dmax + 1):
+            p = pown((vlo[j], vhi[j]), e)
+            plo[j, e] = p[0]
+            phi[j, e] = p[1]
+
+
+@jit
+def poly_enclose_table(exps, clo, chi, start, stop, plo, phi):
+    """Enclose polynomial rows ``start:stop`` of a bank over a box, term by term.
+
+    Parameters
+    ----------
+    exps : (M, nv) int64
+        Exponents of the monomials of all polynomials of a bank.
+    clo, chi : (M,) float64
+        Enclosures of the exact coefficients.
+    start, stop : int
+        The rows of one polynomial.
+    plo, phi : (nv, dmax + 1) float64
+        Enclosures of the powers of the variables (:func:`power_table`).
+
+    Notes
+    -----
+    This is the natural extension in the monomial basis: each monomial is a
+    product of power enclosures (even powers tight), the sum outward rounded.
+    """
+    nv = exps.shape[1]
+    s = (0.0, 0.0)
+    for i in range(start, stop):
+        t = (clo[i], chi[i])
+        for j in range(nv):
+            e = exps[i, j]
+            if e > 0:
+                t = mul(t, (plo[j, e], phi[j, e]))
+        s = add(s, t)
+    return s
+
+
+@jit
+def poly_enclose(exps, clo, chi, vlo, vhi):
+    """Enclose one polynomial (all rows of ``exps``) over the box ``[vlo, vhi]``."""
+    dmax = 0
+    for i in range(exps.shape[0]):
+        for j in range(exps.shape[1]):
+            dmax = max(dmax, exps[i, j])
+    plo = np.empty((vlo.shape[0], dmax + 1))
+    phi = np.empty((vlo.shape[0], dmax + 1))
+    power_table(vlo, vhi, dmax, plo, phi)
+    return poly_enclose_table(exps, clo, chi, 0, exps.shape[0], plo, phi)
+
+
+@jit
+def intersect(a, b):
+    """``a`` intersected with ``b`` (empty when disjoint)."""
+    if math.isnan(a[0]) or math.isnan(b[0]):
+        return EMPTY
+    lo = max(a[0], b[0])
+    hi = min(a[1], b[1])
+    if lo > hi:
+        return EMPTY
+    return (lo, hi)
+
+
+@jit
+def poly_eval(exps, coef, v):
+    """Float value of a polynomial at a point (for point labels, not proofs)."""
+    m, nv = exps.shape
+    s = 0.0
+    for i in range(m):
+        t = coef[i]
+        for j in range(nv):
+            e = exps[i, j]
+            if e > 0:
+                t *= v[j] ** e
+        s += t
+    return s

@@ -1,0 +1,24 @@
+"""Fast approximate maps of the RPR-2PRR robot (Chablat, Moroz, Wenger).
+
+Where things are:
+
+* :mod:`octree.geometry` - the geometry p = (l2, l3, a, b)
+* :mod:`octree.model` - IK, DKP, det A, det B (eq. 10, section IV.B)
+* :mod:`octree.algebra` - exact polynomials (S_P, S_C, eq. 11) with python-flint
+* :mod:`octree.labels` - point labels and the box uniformity test
+* :mod:`octree.spaces` - domains and slices
+* :mod:`octree.subdivision` - the adaptive 2^n-tree
+* :mod:`octree.regions` - connected regions, W- and Q-aspects
+* :mod:`octree.maps` - the map container and its .npz file
+* :mod:`octree.plot`, :mod:`octree.cli` - pictures and the ``udom`` command
+"""
+from .errors import InputError
+from .geometry import Geometry
+from .maps import Map
+from .model import MODES, det_a, det_b, dkp, ik
+from .regions import label_regions, q_aspects, w_aspects
+from .subdivision import build_map
+
+__all__ = ["Geometry", "InputError", "Map", "MODES", "build_map", "det_a", "det_b",
+           "dkp", "ik", "label_regions", "q_aspects", "w_aspects"]
+__version__ = "0.1.0"

@@ -1,0 +1,90 @@
+"""The RPR-2PRR geometry p = (l2, l3, a, b) (paper, Fig. 1 and eq. 10)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from .errors import InputError
+
+PAPER = (3.0, 3.0, 1.0, 1.0)
+NAMES = ("l2", "l3", "a", "b")
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Lengths of the RPR-2PRR robot.
+
+    Parameters
+    ----------
+    l2, l3 : float
+        Lengths of the two PRR legs (paper: 3).
+    a, b : float
+        Platform lengths of eq. (10) (paper: 1).
+
+    Notes
+    -----
+    The paper fixes ``l2 = l3 = 3, a = b = 1`` (section IV.A); every
+    function of the package takes a geometry and uses these values only as
+    the default.
+    """
+
+    l2: float = PAPER[0]
+    l3: float = PAPER[1]
+    a: float = PAPER[2]
+    b: float = PAPER[3]
+
+    def __post_init__(self):
+        for name in NAMES:
+            v = getattr(self, name)
+            try:
+                f = float(v)
+            except (TypeError, ValueError):
+                raise InputError(f"geometry {name}={v!r} is not a number; "
+                                 "give four positive lengths, e.g. l2=3,l3=3,a=1,b=1")
+            if not math.isfinite(f) or f <= 0.0:
+                raise InputError(f"geometry {name}={v!r} must be a positive finite "
+                                 "length, e.g. l2=3,l3=3,a=1,b=1")
+            object.__setattr__(self, name, f)
+
+    def as_array(self) -> np.ndarray:
+        """``[l2, l3, a, b]`` as float64, the layout every kernel takes."""
+        return np.array([self.l2, self.l3, self.a, self.b], dtype=np.float64)
+
+    def as_fractions(self) -> tuple[Fraction, ...]:
+        """The exact rational values of the four floats (for the exact layer)."""
+        return tuple(Fraction(getattr(self, n)) for n in NAMES)
+
+    def as_dict(self) -> dict:
+        return {n: getattr(self, n) for n in NAMES}
+
+    @property
+    def rho_max(self) -> float:
+        """Upper bound of rho1 over the reachable workspace.
+
+        ``rho1 = |(K - (a+b) cos phi, y - a sin phi)|`` with ``|K| < l3`` and
+        ``|y| < l2`` (MODEL.md), so ``rho1 < hypot(l3 + a + b, l2 + a)`` by the
+        triangle inequality; no joint point beyond it has a DKP solution.
+        """
+        return math.hypot(self.l3 + self.a + self.b, self.l2 + self.a)
+
+    @classmethod
+    def parse(cls, text: str | None) -> "Geometry":
+        """Read ``"l2=3,l3=3,a=1,b=1"`` (missing names keep the paper's value)."""
+        if text is None or not text.strip():
+            return cls()
+        values = dict(zip(NAMES, PAPER))
+        for part in text.split(","):
+            if "=" not in part:
+                raise InputError(f"geometry item {part.strip()!r} is not NAME=VALUE; "
+                                 "write e.g. l2=3,l3=3,a=1,b=1")
+            name, val = (s.strip() for s in part.split("=", 1))
+            if name not in values:
+                raise InputError(f"unknown geometry name {name!r}; use l2, l3, a, b")
+            try:
+                values[name] = float(Fraction(val)) if "/" in val else float(val)
+            except (ValueError, ZeroDivisionError):
+                raise InputError(f"geometry {name}={val!r} is not a number")
+        return cls(**values)

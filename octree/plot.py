@@ -1,0 +1,87 @@
+"""Pictures of 2D maps (matplotlib, Agg backend: no screen needed)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .labels import WORKSPACE, decode
+from .maps import Map
+from .spaces import UNITS
+
+# Okabe-Ito, colour-blind safe; boundary leaves in black, unreachable in light grey
+PALETTE = ["#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00",
+           "#CC79A7", "#999999", "#882255", "#44AA99"]
+
+
+def label_text(space: int, code: int) -> str:
+    d = decode(space, code)
+    if d.get("boundary"):
+        return "boundary (mixed)"
+    if space == WORKSPACE:
+        if not d["reachable"]:
+            return "unreachable"
+        sign = "+" if d["sp_sign"] > 0 else "-"
+        return f"det A {sign}, {d['dkp']} DKP ({d['dkp_in_aspect']} in aspect)"
+    s2, s3 = d["mode"]
+    return (f"mode ({s2:+d},{s3:+d}), {d['dkp']} DKP "
+            f"({d['dkp_pos']}+ / {d['dkp_neg']}-)")
+
+
+def plot_map(m: Map, path, regions=None, title=None) -> None:
+    """Draw a 2D map: one colour per label, region ids at interior points.
+
+    Parameters
+    ----------
+    m : Map (2D)
+    path : output file (PNG)
+    regions : list of :class:`octree.regions.Component`, optional
+        Their ids are written at their interior points (small regions are
+        skipped to keep the picture readable).
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    r = m.region
+    if r.ndim != 2:
+        raise ValueError("only 2D slices can be drawn; map a slice with --slice")
+    lo, hi = m.box_bounds()
+    codes = np.unique(m.label)
+    colour = {}
+    k = 0
+    for c in codes:
+        if c < 0:
+            colour[c] = "#000000"
+        elif r.space == WORKSPACE and c == 0:
+            colour[c] = "#E8E8E8"
+        else:
+            colour[c] = PALETTE[k % len(PALETTE)]
+            k += 1
+    verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
+                      np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
+                     axis=1)
+    fig, ax = plt.subplots(figsize=(8, 6.2), dpi=120)
+    ax.add_collection(PolyCollection(verts, facecolors=[colour[c] for c in m.label],
+                                     edgecolors="none", linewidths=0))
+    ax.set_xlim(r.lo[0], r.hi[0])
+    ax.set_ylim(r.lo[1], r.hi[1])
+    ax.set_xlabel(f"{r.axes[0]} [{UNITS[r.axes[0]]}]")
+    ax.set_ylabel(f"{r.axes[1]} [{UNITS[r.axes[1]]}]")
+    if regions:
+        total = np.prod(r.hi - r.lo)
+        for reg in regions:
+            if reg.measure > 2e-3 * total and reg.label.get("reachable", True):
+                ax.annotate(str(reg.id), reg.point, ha="center", va="center", fontsize=8,
+                            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.3",
+                                      lw=0.5, alpha=0.85))
+    handles = [Patch(facecolor=colour[c], edgecolor="0.4", label=label_text(r.space, c))
+               for c in codes]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)
+    where = f", {r.slice_name} = {r.slice_value:.6g}" if r.slice_name else ""
+    ax.set_title(title or (f"RPR-2PRR {r.space_name}{where}: labels of "
+                           f"{m.n_leaves} leaves, depth {m.depth}"), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

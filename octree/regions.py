@@ -1,0 +1,212 @@
+"""Connected regions of a map's leaves: label regions, W-aspects, Q-aspects.
+
+Adjacency
+---------
+Two leaves are adjacent when their boxes share a face of positive measure,
+whatever their levels, across periodic axes too (a region crossing
+phi = +-pi is one region). Leaves partition the domain, so each leaf is a
+contiguous range of Morton (Z-order) keys at the finest level; the leaf that
+holds a finest-grid cell is found by a binary search over the sorted leaf
+keys. For every leaf and each of its 2n faces we locate the leaf holding the
+first finest cell across the face, at the face's lowest corner. That finds
+every neighbour of equal or coarser level; a finer neighbour finds the leaf
+from its own side. ``O(L log L)`` for L leaves, with no rasterisation to the
+finest grid; components come from :func:`scipy.sparse.csgraph.connected_components`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import prange
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from certify._jit import jit, pjit
+
+from .labels import JOINT, W_REACH, W_SP, WORKSPACE, decode, fields, mode_index
+from .maps import Map
+
+
+@jit
+def _morton(cells, depth):
+    """Z-order key of finest-grid cells (n <= 3 coordinates of ``depth`` bits)."""
+    n = cells.shape[1]
+    out = np.zeros(cells.shape[0], dtype=np.uint64)
+    for i in range(cells.shape[0]):
+        key = np.uint64(0)
+        for bit in range(depth - 1, -1, -1):
+            for d in range(n):
+                key = (key << np.uint64(1)) | np.uint64((cells[i, d] >> bit) & 1)
+        out[i] = key
+    return out
+
+
+@pjit
+def _face_cells(fine_lo, size, depth, periodic, cells, valid):
+    """The first finest cell across each of the 2n faces of each leaf."""
+    L, n = fine_lo.shape
+    top = np.int64(1) << depth
+    for i in prange(L):
+        for f in range(2 * n):
+            axis = f // 2
+            row = i * 2 * n + f
+            for d in range(n):
+                cells[row, d] = fine_lo[i, d]
+            if f % 2 == 0:
+                v = fine_lo[i, axis] - 1
+            else:
+                v = fine_lo[i, axis] + size[i]
+            ok = True
+            if v < 0 or v >= top:
+                if periodic[axis]:
+                    v = v % top
+                else:
+                    ok = False
+                    v = 0
+            cells[row, axis] = v
+            valid[row] = ok
+
+
+def leaf_graph(m: Map):
+    """Face-adjacency pairs (i, j) of a map's leaves (each pair at least once)."""
+    n = m.region.ndim
+    depth = m.depth
+    shift = (depth - m.level.astype(np.int64))
+    fine_lo = m.coords << shift[:, None]
+    size = np.int64(1) << shift
+    keys = _morton(fine_lo, depth)
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    cells = np.empty((m.n_leaves * 2 * n, n), dtype=np.int64)
+    valid = np.empty(m.n_leaves * 2 * n, dtype=np.bool_)
+    _face_cells(fine_lo, size, depth, np.array(m.region.periodic, dtype=np.bool_),
+                cells, valid)
+    ck = _morton(cells, depth)
+    pos = np.searchsorted(sorted_keys, ck, side="right") - 1
+    src = np.repeat(np.arange(m.n_leaves), 2 * n)
+    nb = order[pos]
+    keep = valid & (nb != src)
+    return src[keep], nb[keep]
+
+
+@dataclass
+class Component:
+    """A connected set of leaves sharing one key."""
+
+    id: int
+    key: int
+    label: dict
+    measure: float
+    leaves: int
+    point: list
+    bbox: list
+
+    def as_dict(self) -> dict:
+        return {"id": self.id, "label": self.label, "measure": self.measure,
+                "leaves": self.leaves, "point": self.point, "bbox": self.bbox}
+
+
+def components(m: Map, key: np.ndarray, describe, graph=None):
+    """Connected components of the leaves with equal ``key >= 0``.
+
+    Parameters
+    ----------
+    m : Map
+    key : (L,) int array
+        Leaves with ``key < 0`` take no part.
+    describe : callable
+        ``describe(key) -> dict``, the label reported for a component.
+    graph : optional
+        A cached :func:`leaf_graph`.
+
+    Returns
+    -------
+    comp : (L,) int64, the component of each leaf (-1 outside)
+    regions : list of Component, by decreasing measure
+    """
+    src, nb = graph if graph is not None else leaf_graph(m)
+    key = np.asarray(key, dtype=np.int64)
+    same = (key[src] >= 0) & (key[src] == key[nb])
+    L = m.n_leaves
+    adj = coo_matrix((np.ones(int(same.sum()), dtype=np.int8), (src[same], nb[same])),
+                     shape=(L, L))
+    _, raw = connected_components(adj, directed=False)
+    raw = np.where(key >= 0, raw, -1)
+    inside = raw >= 0
+    uniq, comp_in = np.unique(raw[inside], return_inverse=True)
+    meas = m.measures()
+    lo, hi = m.box_bounds()
+    k = len(uniq)
+    total = np.bincount(comp_in, weights=meas[inside], minlength=k)
+    count = np.bincount(comp_in, minlength=k)
+    rank = np.argsort(-total, kind="stable")
+    new_id = np.empty(k, dtype=np.int64)
+    new_id[rank] = np.arange(k)
+    comp = np.full(L, -1, dtype=np.int64)
+    comp[inside] = new_id[comp_in]
+    idx = np.flatnonzero(inside)
+    # interior point: centre of the component's largest leaf
+    best = np.full(k, -1, dtype=np.int64)
+    order = idx[np.lexsort((-meas[idx], comp[idx]))]
+    first = np.unique(comp[order], return_index=True)[1]
+    best[comp[order[first]]] = order[first]
+    regions = []
+    for r in range(k):
+        members = idx[comp[idx] == r] if k < 2000 else None
+        if members is None:
+            members = np.flatnonzero(comp == r)
+        b = best[r]
+        regions.append(Component(
+            id=r, key=int(key[b]), label=describe(int(key[b])),
+            measure=float(total[rank[r]]), leaves=int(count[rank[r]]),
+            point=[float(v) for v in 0.5 * (lo[b] + hi[b])],
+            bbox=[[float(v) for v in lo[members].min(0)],
+                  [float(v) for v in hi[members].max(0)]]))
+    return comp, regions
+
+
+def label_regions(m: Map, graph=None):
+    """Components of leaves with one full label (boundary leaves excluded)."""
+    sp = m.region.space
+    return components(m, m.label.astype(np.int64), lambda c: decode(sp, c), graph)
+
+
+def w_aspects(m: Map, graph=None):
+    """W-aspects (section II.C): components of the reachable set with one sign of det A.
+
+    A leaf belongs when reachability and the sign of S_P are proved on it,
+    so leaves mixed only in their DKP count (on S_C) still join their aspect.
+    """
+    if m.region.space != WORKSPACE:
+        raise ValueError("W-aspects are regions of the workspace")
+    f = fields(WORKSPACE, m.seen[:, 0])
+    ok = ((m.proven & (W_REACH | W_SP)) == (W_REACH | W_SP)) & f["reachable"]
+    key = np.where(ok, (f["sp_sign"] > 0).astype(np.int64), -1)
+    return components(m, key, lambda k: {"reachable": True, "sp_sign": 1 if k else -1},
+                      graph)
+
+
+def q_aspects(m: Map, sign: int, graph=None):
+    """Q-aspects (section II.C) of one det A sign: per working mode, the joint
+    points with at least one DKP solution of that sign.
+
+    The mode is proved on a leaf by intervals; "at least one solution of the
+    sign" is read from the labels seen in the leaf (all must agree), since
+    it also holds across some curves of the discriminant.
+    """
+    if m.region.space != JOINT:
+        raise ValueError("Q-aspects are regions of the joint space")
+    from .labels import J_MODE
+    f = fields(JOINT, np.where(m.seen >= 0, m.seen, 0))
+    cnt = f["dkp_pos"] if sign > 0 else f["dkp_neg"]
+    has = np.where(m.seen >= 0, cnt > 0, True).all(axis=1) & (m.seen[:, 0] >= 0)
+    mode = mode_index(f["s2"][:, 0], f["s3"][:, 0])
+    ok = ((m.proven & J_MODE) > 0) & has
+    key = np.where(ok, mode, -1)
+
+    def describe(k):
+        from .model import MODES
+        return {"mode": list(MODES[k]), "sp_sign": sign}
+
+    return components(m, key, describe, graph)

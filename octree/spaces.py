@@ -1,0 +1,163 @@
+"""The two spaces, their domains and 2D slices (paper IV.A, IV.C; MODEL.md)."""
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .geometry import Geometry
+from .labels import JOINT, WORKSPACE
+
+SPACES = {"workspace": WORKSPACE, "joint": JOINT}
+COORDS = {WORKSPACE: ("x", "y", "phi"), JOINT: ("rho1", "alpha2", "alpha3")}
+UNITS = {"x": "length", "y": "length", "phi": "rad",
+         "rho1": "length", "alpha2": "rad", "alpha3": "rad"}
+ANGLES = {"phi", "alpha2", "alpha3"}
+# the slice of each space that the paper draws: fixed coordinate -> plane
+SLICE_COORD = {WORKSPACE: "y", JOINT: "alpha2"}
+
+
+def full_domain(space: int, geom: Geometry):
+    """Lower and upper bounds of the 3 coordinates of a space.
+
+    Workspace: ``x in [-(l3 + b), l3 + b]`` (``|x + b cos phi| < l3``),
+    ``y in [-l2, l2]``, ``phi in [-pi, pi)``. Joint: ``rho1 in [0, rho_max]``
+    (:attr:`Geometry.rho_max`), ``alpha2, alpha3 in [-pi, pi)``.
+    """
+    if space == WORKSPACE:
+        return (np.array([-(geom.l3 + geom.b), -geom.l2, -math.pi]),
+                np.array([geom.l3 + geom.b, geom.l2, math.pi]))
+    return (np.array([0.0, -math.pi, -math.pi]),
+            np.array([geom.rho_max, math.pi, math.pi]))
+
+
+# --- safe expressions for slice values ---------------------------------------
+_FUNCS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin,
+          "acos": math.acos, "atan": math.atan, "sqrt": math.sqrt,
+          "arcsin": math.asin, "arccos": math.acos, "arctan": math.atan}
+_CONSTS = {"pi": math.pi, "e": math.e}
+_BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+           ast.Div: operator.truediv, ast.Pow: operator.pow}
+
+
+def parse_value(text: str) -> float:
+    """Evaluate a number written as an expression, e.g. ``pi-asin(1/6)``.
+
+    Only numbers, ``pi``, ``e``, + - * / ** and the functions sin, cos, tan,
+    asin, acos, atan, sqrt are accepted: the expression is walked as an AST,
+    never passed to ``eval``.
+    """
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise InputError(f"cannot read the value {text!r}; write a number or an "
+                         "expression such as asin(1/6) or pi-asin(1/6)")
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id in _CONSTS:
+            return _CONSTS[node.id]
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = ev(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                and node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords):
+            return _FUNCS[node.func.id](ev(node.args[0]))
+        raise InputError(f"{text!r}: only numbers, pi, + - * / ** and "
+                         "sin cos tan asin acos atan sqrt are allowed")
+
+    try:
+        value = float(ev(tree))
+    except (ValueError, ZeroDivisionError, OverflowError) as exc:
+        raise InputError(f"cannot evaluate {text!r}: {exc}")
+    if not math.isfinite(value):
+        raise InputError(f"the value {text!r} is not a finite number")
+    return value
+
+
+@dataclass(frozen=True)
+class Region:
+    """A box domain to subdivide: a whole space or a 2D slice of it.
+
+    Attributes
+    ----------
+    space : int
+        :data:`WORKSPACE` or :data:`JOINT`.
+    axes : tuple of str
+        The subdivided coordinates (3, or 2 for a slice).
+    lo, hi : ndarray
+        Bounds along ``axes``.
+    periodic : tuple of bool
+        Angle axes wrap around.
+    axis_index : ndarray of int
+        Position of each axis among the space's three coordinates.
+    fixed : ndarray (3,)
+        Full coordinates; the sliced one holds the slice value.
+    slice_text : str or None
+        The slice as the user wrote it, e.g. ``"y=0.5"``.
+    """
+
+    space: int
+    axes: tuple
+    lo: np.ndarray
+    hi: np.ndarray
+    periodic: tuple
+    axis_index: np.ndarray
+    fixed: np.ndarray
+    slice_text: str | None = None
+    slice_name: str | None = None
+    slice_value: float | None = None
+
+    @property
+    def ndim(self) -> int:
+        return len(self.axes)
+
+    @property
+    def space_name(self) -> str:
+        return "workspace" if self.space == WORKSPACE else "joint"
+
+
+def make_region(space, slice_text: str | None, geom: Geometry) -> Region:
+    """The domain of ``space`` ("workspace" or "joint"), sliced by ``"name=value"``."""
+    if isinstance(space, str):
+        if space not in SPACES:
+            raise InputError(f"unknown space {space!r}; choose workspace or joint")
+        space = SPACES[space]
+    coords = COORDS[space]
+    lo, hi = full_domain(space, geom)
+    fixed = 0.5 * (lo + hi)
+    if slice_text is None:
+        keep = [0, 1, 2]
+        name = value = None
+    else:
+        if "=" not in slice_text:
+            raise InputError(f"slice {slice_text!r} must be NAME=VALUE, e.g. y=0.5 "
+                             "or alpha2=asin(1/6)")
+        name, expr = (s.strip() for s in slice_text.split("=", 1))
+        if name not in coords:
+            raise InputError(f"cannot slice the {'workspace' if space == WORKSPACE else 'joint'}"
+                             f" space at {name!r}; its coordinates are {', '.join(coords)}")
+        value = parse_value(expr)
+        j = coords.index(name)
+        if name in ANGLES:
+            # angles are periodic: bring the value into [-pi, pi)
+            value = (value + math.pi) % (2 * math.pi) - math.pi
+        elif not lo[j] <= value <= hi[j]:
+            raise InputError(f"slice {name}={value:g} lies outside the domain "
+                             f"[{lo[j]:g}, {hi[j]:g}] of {name}")
+        fixed[j] = value
+        keep = [k for k in range(3) if k != j]
+    axes = tuple(coords[k] for k in keep)
+    return Region(space=space, axes=axes, lo=lo[keep].copy(), hi=hi[keep].copy(),
+                  periodic=tuple(a in ANGLES for a in axes),
+                  axis_index=np.array(keep, dtype=np.int64), fixed=fixed,
+                  slice_text=slice_text, slice_name=name, slice_value=value)
