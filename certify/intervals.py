@@ -123,7 +123,7 @@ def _div_dn(x, y):
     if x == 0.0:
         return 0.0
     q = x / y
-    if q == 0.0:  # finite / inf, exact
+    if q == 0.0 and math.isinf(y):  # finite / inf is exactly 0; an underflow is not
         return 0.0
     return _dn(q)
 
@@ -133,7 +133,7 @@ def _div_up(x, y):
     if x == 0.0:
         return 0.0
     q = x / y
-    if q == 0.0:
+    if q == 0.0 and math.isinf(y):
         return 0.0
     return _up(q)
 

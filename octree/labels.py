@@ -304,3 +304,24 @@ def _sample(coords, level, lo, hi, axes, fixed, space, g, seen):
             if new:
                 seen[i, m] = code
                 m += 1
+
+
+@pjit
+def _codes_batch(space, P, g, out):
+    for i in prange(P.shape[0]):
+        out[i] = _point_code(space, P[i], g)
+
+
+def point_labels(space, P, /, *, geom=None) -> np.ndarray:
+    """Label codes of points (N, 3) of a space ("workspace" or "joint").
+
+    This is the brute-force reference of the maps: a label per point, no
+    boxes. Decode with :func:`fields` or :func:`decode`.
+    """
+    from .geometry import Geometry
+    from .model import _points
+    sp = {"workspace": WORKSPACE, "joint": JOINT}.get(space, space)
+    P = _points(P, "P")
+    out = np.empty(P.shape[0], dtype=np.int16)
+    _codes_batch(sp, P, (geom or Geometry()).as_array(), out)
+    return out

@@ -166,10 +166,27 @@ def components(m: Map, key: np.ndarray, describe, graph=None):
     return comp, regions
 
 
+def sampled_label(m: Map) -> np.ndarray:
+    """The label of each leaf for region building.
+
+    A uniform leaf keeps its proved label. A boundary leaf whose sampled
+    labels (centre and corners) all agree takes that label: the zero set of a
+    discriminant also has curves along which the label does not change (two
+    complex root pairs meeting in the joint space, where dkp stays 0), and
+    the interval test can never accept boxes on them; without this rule such
+    curves would cut one region into several. Leaves with mixed samples stay
+    out (-1).
+    """
+    seen = m.seen
+    valid = seen >= 0
+    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
+    return np.where(m.label >= 0, m.label, np.where(agree, seen[:, 0], -1)).astype(np.int64)
+
+
 def label_regions(m: Map, graph=None):
-    """Components of leaves with one full label (boundary leaves excluded)."""
+    """Components of leaves with one label (see :func:`sampled_label`)."""
     sp = m.region.space
-    return components(m, m.label.astype(np.int64), lambda c: decode(sp, c), graph)
+    return components(m, sampled_label(m), lambda c: decode(sp, c), graph)
 
 
 def w_aspects(m: Map, graph=None):

@@ -1,0 +1,56 @@
+"""The udom command line (issue 2, item 8)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def udom(*args):
+    return subprocess.run([sys.executable, "-m", "octree", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_map_json_and_files(tmp_path):
+    out, png = tmp_path / "m.npz", tmp_path / "m.png"
+    r = udom("map", "workspace", "--slice", "y=0.5", "--depth", "7", "-o", str(out),
+             "--plot", str(png), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for k in ("space", "axes", "slice", "geometry", "depth", "leaves", "boundary_leaves",
+              "seconds", "regions"):
+        assert k in d
+    assert d["axes"] == ["x", "phi"]
+    assert {"id", "label", "measure", "leaves", "point"} <= set(d["regions"][0])
+    assert png.stat().st_size > 10000 and png.read_bytes()[:4] == b"\x89PNG"
+    r2 = udom("regions", str(out), "--json")
+    assert r2.returncode == 0, r2.stderr
+    d2 = json.loads(r2.stdout)
+    assert d2["regions"] == d["regions"]
+    r3 = udom("regions", str(out))
+    assert "measure" in r3.stdout and r3.returncode == 0
+
+
+def test_joint_slice_expression():
+    r = udom("map", "joint", "--slice", "alpha2=pi-asin(1/6)", "--depth", "6", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert all(reg["label"]["mode"][0] == -1 for reg in d["regions"])
+
+
+@pytest.mark.parametrize("args", [
+    ["map", "table"],
+    ["map", "workspace", "--slice", "y=9"],
+    ["map", "workspace", "--slice", "y=nan"],
+    ["map", "workspace", "--depth", "19"],
+    ["map", "workspace", "--depth", "-1"],
+    ["map", "workspace", "--geometry", "l2=0"],
+    ["regions", "/nonexistent/file.npz"],
+    ["map", "workspace", "--plot", "x.png"],
+])
+def test_bad_input_one_line_exit_2(args):
+    r = udom(*args)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert r.stderr.startswith("udom: error:")

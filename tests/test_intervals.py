@@ -1,0 +1,175 @@
+"""Interval kernels of certify.intervals: enclosures checked exactly.
+
+References are exact: ``fractions.Fraction`` for + - * / and powers, and
+python-flint ``arb`` balls at 200 bits for sqrt, sin, cos.
+"""
+import ast
+import math
+import pathlib
+from fractions import Fraction
+
+import flint
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from certify import intervals as ia
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 1.0, -1.0, 0.1,
+           1.7976931348623157e308, -1.7976931348623157e308]
+
+
+def interval(draw_a, draw_b):
+    a, b = sorted((draw_a, draw_b))
+    return (a, b)
+
+
+def contains(iv, q: Fraction):
+    lo, hi = iv
+    return (lo == -math.inf or Fraction(lo) <= q) and (hi == math.inf or q <= Fraction(hi))
+
+
+@settings(max_examples=400, deadline=None)
+@given(finite, finite, finite, finite, st.sampled_from(["add", "sub", "mul"]))
+def test_arith_encloses_exact_results(a1, a2, b1, b2, op):
+    A, B = interval(a1, a2), interval(b1, b2)
+    R = getattr(ia, op)(A, B)
+    f = {"add": lambda x, y: x + y, "sub": lambda x, y: x - y, "mul": lambda x, y: x * y}[op]
+    for x in A:
+        for y in B:
+            assert contains(R, f(Fraction(x), Fraction(y)))
+
+
+@settings(max_examples=400, deadline=None)
+@given(finite, finite, finite, finite)
+def test_div_encloses_exact_quotients(a1, a2, b1, b2):
+    A, B = interval(a1, a2), interval(b1, b2)
+    R = ia.div(A, B)
+    for x in (A[0], 0.5 * (A[0] + A[1]), A[1]):
+        for y in (B[0], 0.5 * (B[0] + B[1]), B[1]):
+            if y != 0:
+                assert not math.isnan(R[0])
+                assert contains(R, Fraction(x) / Fraction(y))
+
+
+@pytest.mark.parametrize("A,B,expected", [
+    ((1.0, 2.0), (0.0, 0.0), "empty"),
+    ((1.0, 2.0), (-1.0, 1.0), (-math.inf, math.inf)),
+    ((1.0, 2.0), (0.0, 4.0), (0.25, math.inf)),
+    ((-2.0, -1.0), (0.0, 4.0), (-math.inf, -0.25)),
+    ((1.0, 2.0), (-4.0, 0.0), (-math.inf, -0.25)),
+    ((-1.0, 1.0), (0.0, 1.0), (-math.inf, math.inf)),
+])
+def test_division_by_intervals_containing_zero(A, B, expected):
+    R = ia.div(A, B)
+    if expected == "empty":
+        assert math.isnan(R[0]) and math.isnan(R[1])
+    else:
+        # infinite ends exactly; finite ends one ulp outside (the :ulp mode)
+        for got, want, way in ((R[0], expected[0], -math.inf), (R[1], expected[1], math.inf)):
+            assert got == (want if math.isinf(want) else np.nextafter(want, way))
+
+
+@pytest.mark.parametrize("x", SPECIAL)
+@pytest.mark.parametrize("y", SPECIAL)
+def test_special_values(x, y):
+    A, B = interval(x, y), interval(y, x)
+    for op, f in (("add", lambda p, q: p + q), ("mul", lambda p, q: p * q)):
+        R = getattr(ia, op)(A, B)
+        for p in A:
+            for q in B:
+                assert contains(R, f(Fraction(p), Fraction(q)))
+
+
+def test_division_underflow_is_not_exact_zero():
+    # regression (found by hypothesis): 2.5e-36 / 1e288 underflows to 0.0 in
+    # round-to-nearest, but the true quotient is positive
+    R = ia.div((0.0, 2.5074499088027263e-36), (1.0150270231937646e+288,) * 2)
+    assert R[1] > 0.0
+
+
+def test_infinities_and_empty():
+    E = ia.EMPTY
+    assert math.isnan(ia.add(E, (1.0, 2.0))[0])
+    assert ia.mul((0.0, 0.0), (-math.inf, math.inf)) == (0.0, 0.0)
+    assert ia.add((1.0, math.inf), (1.0, 2.0))[1] == math.inf
+    assert ia.sqrt((-2.0, -1.0)) != ia.sqrt((-2.0, -1.0))  # NaN: empty
+    assert ia.sqrt((-1.0, 4.0))[0] == 0.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.integers(0, 9))
+def test_pown_encloses_and_even_powers_are_nonnegative(a, b, n):
+    A = interval(a, b)
+    R = ia.pown(A, n)
+    for x in (A[0], A[1], 0.5 * (A[0] + A[1])):
+        assert contains(R, Fraction(x) ** n)
+    if n % 2 == 0:
+        assert R[0] >= 0.0
+
+
+def _arb_interval(lo, hi, fn):
+    flint.ctx.prec = 200
+    vals = []
+    for x in (lo, hi):
+        v = fn(flint.arb(x))
+        vals.append(v)
+    return vals
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.floats(-50, 50), st.floats(0, 7))
+def test_sin_cos_enclose_arb(lo, width):
+    hi = lo + width
+    flint.ctx.prec = 200
+    for name, fn in (("sin", flint.arb.sin), ("cos", flint.arb.cos)):
+        R = getattr(ia, name)((lo, hi))
+        for t in np.linspace(lo, hi, 9):
+            v = fn(flint.arb(float(t)))
+            # fail when the 200-bit ball is certainly outside (arb's < is "certainly")
+            assert not (v < flint.arb(R[0])) and not (v > flint.arb(R[1]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(0, 1e300))
+def test_sqrt_encloses_arb(x):
+    flint.ctx.prec = 200
+    R = ia.sqrt((x, x))
+    v = flint.arb(x).sqrt()
+    assert not (v < flint.arb(R[0])) and not (v > flint.arb(R[1]))
+
+
+def test_extrema_of_sin_cos_are_included():
+    assert ia.cos((-0.1, 0.1))[1] == 1.0
+    assert ia.sin((1.5, 1.6))[1] == 1.0
+    assert ia.cos((3.1, 3.2))[0] == -1.0
+    assert ia.sin((-1.6, -1.5))[0] == -1.0
+    assert ia.cos((0.0, 7.0)) == (-1.0, 1.0)
+
+
+def test_random_bit_patterns(rng):
+    bits = rng.integers(0, 2 ** 63, size=(2000, 4), dtype=np.uint64)
+    vals = bits.view(np.float64)
+    for a1, a2, b1, b2 in vals:
+        if not all(math.isfinite(v) for v in (a1, a2, b1, b2)):
+            continue
+        A, B = interval(a1, a2), interval(b1, b2)
+        for op, f in (("add", lambda p, q: p + q), ("sub", lambda p, q: p - q),
+                      ("mul", lambda p, q: p * q)):
+            R = getattr(ia, op)(A, B)
+            assert contains(R, f(Fraction(A[0]), Fraction(B[1])))
+            assert contains(R, f(Fraction(A[1]), Fraction(B[0])))
+
+
+def test_no_fastmath_in_certify():
+    # fastmath breaks outward rounding (reassociation, FMA contraction); the
+    # fast map shares these kernels, so it is banned in the whole project
+    for root in ("certify", "octree"):
+        for path in pathlib.Path(__file__).parent.parent.joinpath(root).rglob("*.py"):
+            tree = ast.parse(path.read_text())
+            for node in ast.walk(tree):
+                if isinstance(node, ast.keyword) and node.arg == "fastmath":
+                    pytest.fail(f"fastmath= in {path}")
+                if isinstance(node, ast.Constant) and node.value == "fastmath":
+                    pytest.fail(f"'fastmath' option in {path}")
