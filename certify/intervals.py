@@ -268,43 +268,38 @@ def _contains_point(lo, hi, offset, period):
 
 
 @jit
-def cos(a):
-    """Enclosure of ``cos`` over ``a`` (libm error covered, see notes)."""
+def _trig(a, is_sin):
+    """Shared body of :func:`sin` and :func:`cos`: endpoint values widened by
+    :data:`TRIG_ULPS`, then +-1 wherever an extremum may lie inside."""
     if math.isnan(a[0]):
         return EMPTY
     lo, hi = a
     if (hi - lo >= 2.0 * math.pi or not math.isfinite(lo) or not math.isfinite(hi)
             or max(abs(lo), abs(hi)) > _TRIG_BIG):
         return (-1.0, 1.0)
-    clo = math.cos(lo)
-    chi = math.cos(hi)
-    rlo = _trig_dn(min(clo, chi))
-    rhi = _trig_up(max(clo, chi))
-    if _contains_point(lo, hi, 0.0, 2.0 * math.pi):
+    if is_sin:
+        vlo, vhi, top = math.sin(lo), math.sin(hi), 0.5 * math.pi
+    else:
+        vlo, vhi, top = math.cos(lo), math.cos(hi), 0.0
+    rlo = _trig_dn(min(vlo, vhi))
+    rhi = _trig_up(max(vlo, vhi))
+    if _contains_point(lo, hi, top, 2.0 * math.pi):
         rhi = 1.0
-    if _contains_point(lo, hi, math.pi, 2.0 * math.pi):
+    if _contains_point(lo, hi, top - math.pi, 2.0 * math.pi):
         rlo = -1.0
     return (rlo, rhi)
 
 
 @jit
+def cos(a):
+    """Enclosure of ``cos`` over ``a`` (libm error covered, see notes)."""
+    return _trig(a, False)
+
+
+@jit
 def sin(a):
     """Enclosure of ``sin`` over ``a`` (libm error covered, see notes)."""
-    if math.isnan(a[0]):
-        return EMPTY
-    lo, hi = a
-    if (hi - lo >= 2.0 * math.pi or not math.isfinite(lo) or not math.isfinite(hi)
-            or max(abs(lo), abs(hi)) > _TRIG_BIG):
-        return (-1.0, 1.0)
-    slo = math.sin(lo)
-    shi = math.sin(hi)
-    rlo = _trig_dn(min(slo, shi))
-    rhi = _trig_up(max(slo, shi))
-    if _contains_point(lo, hi, 0.5 * math.pi, 2.0 * math.pi):
-        rhi = 1.0
-    if _contains_point(lo, hi, -0.5 * math.pi, 2.0 * math.pi):
-        rlo = -1.0
-    return (rlo, rhi)
+    return _trig(a, True)
 
 
 # --- three-valued sign -----------------------------------------------------

@@ -25,6 +25,11 @@ def interval(draw_a, draw_b):
     return (a, b)
 
 
+def _mid(iv):
+    # a point of iv: no overflow, no underflow out of the interval
+    return min(max(0.5 * iv[0] + 0.5 * iv[1], iv[0]), iv[1])
+
+
 def contains(iv, q: Fraction):
     lo, hi = iv
     return (lo == -math.inf or Fraction(lo) <= q) and (hi == math.inf or q <= Fraction(hi))
@@ -46,8 +51,8 @@ def test_arith_encloses_exact_results(a1, a2, b1, b2, op):
 def test_div_encloses_exact_quotients(a1, a2, b1, b2):
     A, B = interval(a1, a2), interval(b1, b2)
     R = ia.div(A, B)
-    for x in (A[0], 0.5 * A[0] + 0.5 * A[1], A[1]):
-        for y in (B[0], 0.5 * B[0] + 0.5 * B[1], B[1]):
+    for x in (A[0], _mid(A), A[1]):
+        for y in (B[0], _mid(B), B[1]):
             if y != 0:
                 assert not math.isnan(R[0])
                 assert contains(R, Fraction(x) / Fraction(y))
