@@ -237,7 +237,7 @@ def workspace_polynomials(geom: Geometry) -> WorkspacePolynomials:
     for which fact 3 failed would be reported, not silently mis-factored.
     """
     l2, l3, a, b = (_q(v) for v in geom.as_fractions())
-    det_a, _, R9 = jacobians(geom)
+    det_a, _, _ = jacobians(geom)
     R_trig = ring(TRIG_VARS)
     R_tan = ring(TAN_VARS)
     det_a = R_trig.from_dict({m[:4]: v for m, v in det_a.to_dict().items()})
@@ -258,11 +258,9 @@ def workspace_polynomials(geom: Geometry) -> WorkspacePolynomials:
     rest = rest * sp_tan ** (p2 - 2)
     # make S_C primitive with a positive leading coefficient; the constant goes to const
     lc = rest.leading_coefficient()
-    content = flint.fmpq(1)
-    coeffs_q = [cf for _, cf in rest.terms()]
     num = 0
     den = 1
-    for cf in coeffs_q:
+    for _, cf in rest.terms():
         num = flint.fmpz(num).gcd(cf.p)
         den = den * cf.q // flint.fmpz(den).gcd(cf.q)
     content = flint.fmpq(num, den)

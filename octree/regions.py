@@ -153,9 +153,7 @@ def components(m: Map, key: np.ndarray, describe, graph=None):
     best[comp[order[first]]] = order[first]
     regions = []
     for r in range(k):
-        members = idx[comp[idx] == r] if k < 2000 else None
-        if members is None:
-            members = np.flatnonzero(comp == r)
+        members = idx[comp[idx] == r]
         b = best[r]
         regions.append(Component(
             id=r, key=int(key[b]), label=describe(int(key[b])),

@@ -89,34 +89,32 @@ def test_dkp_returns_phi_pi_when_the_leading_coefficient_vanishes(paper):
     assert _angle_diff(phis, np.pi).min() < 1e-10
 
 
+def _fd_det(res, v, h=1e-6):
+    """det of the central finite-difference Jacobian of ``res`` at ``v``."""
+    J = np.empty((3, 3))
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = h
+        J[:, j] = (res(v + e) - res(v - e)) / (2 * h)
+    return np.linalg.det(J)
+
+
 @pytest.mark.parametrize("geom", GEOMS)
 def test_det_a_against_finite_difference_jacobian(rng, geom):
     X = random_poses(rng, 200, geom)
     q, _ = ik(X, geom=geom)
-    h = 1e-6
     for Xi, qi, d in zip(X, q, det_a(X, geom=geom)):
-        J = np.empty((3, 3))
-        for j in range(3):
-            e = np.zeros(3)
-            e[j] = h
-            J[:, j] = (_residual((Xi + e)[None], qi[None], geom)
-                       - _residual((Xi - e)[None], qi[None], geom))[:, 0] / (2 * h)
-        assert d == pytest.approx(np.linalg.det(J), rel=1e-6, abs=1e-7)
+        ref = _fd_det(lambda v: _residual(v[None], qi[None], geom)[:, 0], Xi)
+        assert d == pytest.approx(ref, rel=1e-6, abs=1e-7)
 
 
 @pytest.mark.parametrize("geom", GEOMS)
 def test_det_b_against_finite_difference_jacobian(rng, geom):
     X = random_poses(rng, 200, geom)
     q, _ = ik(X, mode=(-1, 1), geom=geom)
-    h = 1e-6
     for Xi, qi, d in zip(X, q, det_b(q, geom=geom)):
-        J = np.empty((3, 3))
-        for j in range(3):
-            e = np.zeros(3)
-            e[j] = h
-            J[:, j] = (_residual(Xi[None], (qi + e)[None], geom)
-                       - _residual(Xi[None], (qi - e)[None], geom))[:, 0] / (2 * h)
-        assert d == pytest.approx(np.linalg.det(J), rel=1e-6, abs=1e-7)
+        ref = _fd_det(lambda v: _residual(Xi[None], v[None], geom)[:, 0], qi)
+        assert d == pytest.approx(ref, rel=1e-6, abs=1e-7)
 
 
 @pytest.mark.parametrize("geom", GEOMS)
