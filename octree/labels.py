@@ -38,7 +38,6 @@ coarser keys (the aspects) are known on boxes whose full label is not.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import prange

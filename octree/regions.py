@@ -24,8 +24,9 @@ from scipy.sparse.csgraph import connected_components
 
 from certify._jit import jit, pjit
 
-from .labels import JOINT, W_REACH, W_SP, WORKSPACE, decode, fields, mode_index
+from .labels import J_MODE, JOINT, W_REACH, W_SP, WORKSPACE, decode, fields, mode_index
 from .maps import Map
+from .model import MODES
 
 
 @jit
@@ -212,7 +213,6 @@ def q_aspects(m: Map, sign: int, graph=None):
     """
     if m.region.space != JOINT:
         raise ValueError("Q-aspects are regions of the joint space")
-    from .labels import J_MODE
     f = fields(JOINT, np.where(m.seen >= 0, m.seen, 0))
     cnt = f["dkp_pos"] if sign > 0 else f["dkp_neg"]
     has = np.where(m.seen >= 0, cnt > 0, True).all(axis=1) & (m.seen[:, 0] >= 0)
@@ -221,7 +221,6 @@ def q_aspects(m: Map, sign: int, graph=None):
     key = np.where(ok, mode, -1)
 
     def describe(k):
-        from .model import MODES
         return {"mode": list(MODES[k]), "sp_sign": sign}
 
     return components(m, key, describe, graph)
