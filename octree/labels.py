@@ -42,8 +42,8 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from certify import intervals as ia
 from certify._jit import jit, pjit
+from certify.boxes import jt_signs, ws_signs
 
 from .model import _jt_fields, _ws_fields
 
@@ -134,104 +134,24 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 
 @jit
-def _form_sign(bank_e, bank_lo, bank_hi, offs, f, tbl_box, tbl_mid, d1, d2, d3,
-               f1, f2, f3):
-    """Sign of polynomial form ``f`` of a bank over a box: +1, -1 or 0.
-
-    The natural enclosure is tried first; when it straddles 0, the centred
-    (mean-value) form ``P(mid) + sum_i dP/dv_i(box) (v_i - mid_i)`` is
-    intersected with it. ``d1..d3`` are the box minus its midpoint along the
-    three coordinates, ``f1..f3`` the chain-rule factors of the three
-    derivative rows (1 where the variable is the coordinate itself).
-    """
-    k = 4 * f
-    nat = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
-                                tbl_box[0], tbl_box[1])
-    sg = ia.sign(nat)
-    if sg != 0:
-        return sg
-    mv = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
-                               tbl_mid[0], tbl_mid[1])
-    for j, dj, fj in ((1, d1, f1), (2, d2, f2), (3, d3, f3)):
-        if dj[0] == 0.0 and dj[1] == 0.0:
-            continue  # a fixed (sliced) coordinate
-        gj = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k + j],
-                                   offs[k + j + 1], tbl_box[0], tbl_box[1])
-        mv = ia.add(mv, ia.mul(ia.mul(gj, fj), dj))
-    return ia.sign(ia.intersect(nat, mv))
-
-
-@jit
-def _tables(vlo, vhi, mlo, mhi, dmax):
-    nv = vlo.shape[0]
-    tb = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
-    tm = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
-    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
-    ia.power_table(mlo, mhi, dmax, tm[0], tm[1])
-    return tb, tm
-
-
-@jit
 def _ws_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
-    l2, l3, b = g[0], g[1], g[3]
-    X = (blo[0], bhi[0])
-    Y = (blo[1], bhi[1])
-    P = (blo[2], bhi[2])
-    C = ia.cos(P)
-    S = ia.sin(P)
-    W = ia.add(X, ia.scale(b, C))
-    inside = Y[0] > -l2 and Y[1] < l2 and W[0] > -l3 and W[1] < l3
-    outside = Y[1] <= -l2 or Y[0] >= l2 or W[1] <= -l3 or W[0] >= l3
-    if outside:
+    reach, sp, sc = ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax)
+    if reach == -1:
         return W_FULL
-    if not inside:
+    if reach == 0:
         return 0
-    Cm = ia.cos((mid[2], mid[2]))
-    Sm = ia.sin((mid[2], mid[2]))
-    vlo = np.array([X[0], Y[0], C[0], S[0]])
-    vhi = np.array([X[1], Y[1], C[1], S[1]])
-    mlo = np.array([mid[0], mid[1], Cm[0], Sm[0]])
-    mhi = np.array([mid[0], mid[1], Cm[1], Sm[1]])
-    tb, tm = _tables(vlo, vhi, mlo, mhi, dmax)
-    d1 = ia.sub(X, (mid[0], mid[0]))
-    d2 = ia.sub(Y, (mid[1], mid[1])) if Y[0] != Y[1] else (0.0, 0.0)
-    d3 = ia.sub(P, (mid[2], mid[2]))
-    one = (1.0, 1.0)
-    proven = W_REACH
-    if _form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, one, one, one) == 0:
-        return proven
-    proven |= W_SP
-    if _form_sign(be, blo_c, bhi_c, offs, 1, tb, tm, d1, d2, d3, one, one, one) != 0:
-        proven |= W_DKP
-    return proven
+    if sp == 0:
+        return W_REACH
+    if sc == 0:
+        return W_REACH | W_SP
+    return W_FULL
 
 
 @jit
 def _jt_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
-    R = (blo[0], bhi[0])
-    A2 = (blo[1], bhi[1])
-    A3 = (blo[2], bhi[2])
-    proven = 0
-    C2 = ia.cos(A2)
-    S3 = ia.sin(A3)
-    if ia.sign(C2) != 0 and ia.sign(S3) != 0:
-        proven |= J_MODE
-    Y = ia.scale(g[0], ia.sin(A2))
-    K = ia.scale(g[1], ia.cos(A3))
-    Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
-    Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
-    vlo = np.array([R[0], Y[0], K[0]])
-    vhi = np.array([R[1], Y[1], K[1]])
-    mlo = np.array([mid[0], Ym[0], Km[0]])
-    mhi = np.array([mid[0], Ym[1], Km[1]])
-    tb, tm = _tables(vlo, vhi, mlo, mhi, dmax)
-    d1 = ia.sub(R, (mid[0], mid[0])) if R[0] != R[1] else (0.0, 0.0)
-    d2 = ia.sub(A2, (mid[1], mid[1])) if A2[0] != A2[1] else (0.0, 0.0)
-    d3 = ia.sub(A3, (mid[2], mid[2])) if A3[0] != A3[1] else (0.0, 0.0)
-    # chain rule: dy/dalpha2 = l2 cos alpha2, dK/dalpha3 = -l3 sin alpha3
-    f2 = ia.scale(g[0], C2)
-    f3 = ia.scale(-g[1], S3)
-    if _form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, (1.0, 1.0), f2, f3) != 0:
+    s2, s3, disc = jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax)
+    proven = J_MODE if (s2 != 0 and s3 != 0) else 0
+    if disc != 0:
         proven |= J_DKP
     return proven
 

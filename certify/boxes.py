@@ -1,0 +1,144 @@
+"""Rigorous signs of the model's functions over boxes (the one box test).
+
+Both the fast map (:mod:`octree.labels`, to decide which boxes to accept) and
+the certifier (:mod:`certify.maps`, to prove each leaf) call these kernels, so
+the test that accepts a leaf and the test that proves it are one routine.
+
+Workspace box (x, y, phi): :func:`ws_signs` returns three three-valued signs
+
+* ``reach``: +1 every pose reachable (``|y| < l2`` and ``|x + b cos phi| <
+  l3``, section IV.A), -1 none reachable, 0 undecided;
+* ``sp``: sign of S_P (section IV.B) over the box, 0 if not proved;
+* ``sc``: sign of S_C (section IV.E) over the box, 0 if not proved.
+
+Joint box (rho1, alpha2, alpha3): :func:`jt_signs` returns the signs of
+``cos alpha2``, ``sin alpha3`` (the working mode, S_s) and of the DKP
+discriminant (eq. 11). Polynomials come as a bank of exact-coefficient
+arrays (:func:`octree.algebra.kernel_polynomials`): rows 0-3 the form
+``[P, dP/dv1, dP/dv2, dP/dv3]`` of S_P (workspace) or of eq. (11) (joint),
+rows 4-7 that of S_C.
+
+Tightening: the natural enclosure is tried first; when it straddles 0 the
+mean-value form ``P(m) + sum_i dP/dv_i(box) (v_i - m_i)`` with the exact
+gradient is intersected with it. The rejected alternative, Horner's scheme on
+the monomial list, is no tighter on these multivariate polynomials without a
+variable order chosen per box, and the mean-value form is what removes the
+clouds of undecided boxes around the cusps of S_C = 0 (boundary leaves then
+grow about x2 per level, as a curve allows).
+"""
+import numpy as np
+
+from . import intervals as ia
+from ._jit import jit
+
+
+@jit
+def form_sign(bank_e, bank_lo, bank_hi, offs, f, tbl_box, tbl_mid, d1, d2, d3,
+              f1, f2, f3):
+    """Sign of polynomial form ``f`` of a bank over a box: +1, -1 or 0.
+
+    ``tbl_box`` / ``tbl_mid`` are power tables of the box and of its midpoint
+    (:func:`tables`); ``d1..d3`` are the box minus its midpoint along the three
+    coordinates ((0, 0) for a thin coordinate), ``f1..f3`` the chain-rule
+    factors of the three derivative rows (1 where the variable is the
+    coordinate itself).
+    """
+    k = 4 * f
+    nat = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
+                                tbl_box[0], tbl_box[1])
+    sg = ia.sign(nat)
+    if sg != 0:
+        return sg
+    mv = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
+                               tbl_mid[0], tbl_mid[1])
+    for j, dj, fj in ((1, d1, f1), (2, d2, f2), (3, d3, f3)):
+        if dj[0] == 0.0 and dj[1] == 0.0:
+            continue  # a thin coordinate
+        gj = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k + j],
+                                   offs[k + j + 1], tbl_box[0], tbl_box[1])
+        mv = ia.add(mv, ia.mul(ia.mul(gj, fj), dj))
+    return ia.sign(ia.intersect(nat, mv))
+
+
+@jit
+def tables(vlo, vhi, mlo, mhi, dmax):
+    """Power tables of a box ``[vlo, vhi]`` and of its midpoint enclosure."""
+    nv = vlo.shape[0]
+    tb = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
+    tm = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
+    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
+    ia.power_table(mlo, mhi, dmax, tm[0], tm[1])
+    return tb, tm
+
+
+@jit
+def _delta(V, m):
+    # V - m, or (0, 0) for a thin coordinate (no derivative term)
+    if V[0] == V[1]:
+        return (0.0, 0.0)
+    return ia.sub(V, (m, m))
+
+
+@jit
+def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
+    """(reach, sp, sc) three-valued signs over a workspace box (module notes).
+
+    ``mid`` is a point of the box (its centre). ``sp`` and ``sc`` are computed
+    only where ``reach = +1`` (0 otherwise); ``sc`` only where ``sp != 0``.
+    """
+    l2, l3, b = g[0], g[1], g[3]
+    X = (blo[0], bhi[0])
+    Y = (blo[1], bhi[1])
+    P = (blo[2], bhi[2])
+    C = ia.cos(P)
+    S = ia.sin(P)
+    W = ia.add(X, ia.scale(b, C))
+    inside = Y[0] > -l2 and Y[1] < l2 and W[0] > -l3 and W[1] < l3
+    outside = Y[1] <= -l2 or Y[0] >= l2 or W[1] <= -l3 or W[0] >= l3
+    if outside:
+        return -1, 0, 0
+    if not inside:
+        return 0, 0, 0
+    Cm = ia.cos((mid[2], mid[2]))
+    Sm = ia.sin((mid[2], mid[2]))
+    vlo = np.array([X[0], Y[0], C[0], S[0]])
+    vhi = np.array([X[1], Y[1], C[1], S[1]])
+    mlo = np.array([mid[0], mid[1], Cm[0], Sm[0]])
+    mhi = np.array([mid[0], mid[1], Cm[1], Sm[1]])
+    tb, tm = tables(vlo, vhi, mlo, mhi, dmax)
+    d1 = _delta(X, mid[0])
+    d2 = _delta(Y, mid[1])
+    d3 = _delta(P, mid[2])
+    one = (1.0, 1.0)
+    sp = form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, one, one, one)
+    if sp == 0:
+        return 1, 0, 0
+    sc = form_sign(be, blo_c, bhi_c, offs, 1, tb, tm, d1, d2, d3, one, one, one)
+    return 1, sp, sc
+
+
+@jit
+def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
+    """(sign cos alpha2, sign sin alpha3, sign of eq. 11) over a joint box."""
+    R = (blo[0], bhi[0])
+    A2 = (blo[1], bhi[1])
+    A3 = (blo[2], bhi[2])
+    C2 = ia.cos(A2)
+    S3 = ia.sin(A3)
+    Y = ia.scale(g[0], ia.sin(A2))
+    K = ia.scale(g[1], ia.cos(A3))
+    Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
+    Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
+    vlo = np.array([R[0], Y[0], K[0]])
+    vhi = np.array([R[1], Y[1], K[1]])
+    mlo = np.array([mid[0], Ym[0], Km[0]])
+    mhi = np.array([mid[0], Ym[1], Km[1]])
+    tb, tm = tables(vlo, vhi, mlo, mhi, dmax)
+    d1 = _delta(R, mid[0])
+    d2 = _delta(A2, mid[1])
+    d3 = _delta(A3, mid[2])
+    # chain rule: dy/dalpha2 = l2 cos alpha2, dK/dalpha3 = -l3 sin alpha3
+    f2 = ia.scale(g[0], C2)
+    f3 = ia.scale(-g[1], S3)
+    disc = form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, (1.0, 1.0), f2, f3)
+    return ia.sign(C2), ia.sign(S3), disc
