@@ -2,8 +2,11 @@
 
 ``udom map workspace|joint [--slice y=0.5] [--depth N] [--geometry ...]
 [-o FILE.npz] [--plot FILE.png] [--json] [--quiet]`` and
-``udom regions FILE.npz [--json]``. Bad input prints one line on stderr and
-exits with status 2.
+``udom regions FILE.npz [--json]``; ``udom certify FILE.npz [--refine]
+[-o FILE.npz] [--json]`` (exit 1 if a leaf is contradicted); ``udom
+verify-paper [--geometry ...] [--json]`` (exit 1 if a check fails); ``udom
+cusps --slice alpha2=asin(1/6) [--json]``. Bad input prints one line on
+stderr and exits with status 2.
 """
 from __future__ import annotations
 
@@ -94,6 +97,64 @@ def cmd_regions(args) -> int:
     return 0
 
 
+def cmd_certify(args) -> int:
+    from certify.maps import certify_map, refine, region_report
+    from .maps import Map
+
+    m = Map.load(args.file)
+    if args.refine:
+        out, cert, origin = refine(m, levels=args.levels, budget_s=args.budget,
+                                   quiet=args.quiet)
+    else:
+        cert = certify_map(m)
+        out, origin = m, None
+        out.status = cert.status
+    summary = {"file": args.file, "space": m.region.space_name, "slice": m.region.slice_text,
+               "depth": out.depth, "refined": bool(args.refine)}
+    summary.update(cert.summary(out))
+    summary["regions"] = region_report(out, cert, m, origin)
+    if args.output:
+        out.save(args.output)
+        summary["output"] = args.output
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{summary['space']} map {args.file} (slice {summary['slice'] or '3D'}), "
+              f"depth {summary['depth']}{' after --refine' if args.refine else ''}: "
+              f"{summary['leaves']} leaves in {summary['seconds']:.2f} s")
+        for k in ("certified", "straddle", "undecided", "contradicted"):
+            print(f"  {k:>12}: {summary[k]:>8}   measure fraction "
+                  f"{summary.get(k + '_measure_fraction', 0.0):.6f}"
+                  if k != "contradicted" else f"  {k:>12}: {summary[k]:>8}")
+        for c in summary["contradictions"]:
+            print(f"  leaf {c['leaf']}: {c['why']}")
+        print(f"  DKP counts proved on {summary['count_components_proved']} of "
+              f"{summary['count_components']} components where the discriminant is non-zero")
+        *rows, tail = summary["regions"]
+        print(f"{'region':>6} {'measure':>10} {'certified':>10} {'comps':>6}  label")
+        for r in rows:
+            lab = ", ".join(f"{k}={v}" for k, v in r["label"].items())
+            print(f"{r['region']:>6} {r['measure']:>10.4g} {r['certified_fraction']:>10.6f} "
+                  f"{r['certified_components']:>6}  {lab}")
+        print(f"certified components: {tail['certified_components_total']}; fast regions "
+              f"joined by one: {tail['regions_joined_by_a_certified_component']}")
+    return 1 if summary["contradicted"] else 0
+
+
+def cmd_verify_paper(args) -> int:
+    from certify.paper import checks_json, verify_paper
+    from .geometry import Geometry
+
+    checks = verify_paper(Geometry.parse(args.geometry))
+    failed = any(c.passed is False for c in checks)
+    if args.json:
+        print(json.dumps({"checks": checks_json(checks), "passed": not failed}))
+    else:
+        for c in checks:
+            print(c.line())
+    return 1 if failed else 0
+
+
 def _depth(text):
     try:
         v = int(text)
@@ -126,6 +187,23 @@ def parser() -> argparse.ArgumentParser:
     rg.add_argument("--json", action="store_true")
     rg.add_argument("--plot", help="draw the slice to FILE.png")
     rg.set_defaults(func=cmd_regions)
+    ce = sub.add_parser("certify", help="prove or refute every leaf of a saved map")
+    ce.add_argument("file")
+    ce.add_argument("--refine", action="store_true",
+                    help="split undecided and boundary leaves until certified")
+    ce.add_argument("--levels", type=_depth, default=4,
+                    help="with --refine: at most this many levels below the map's depth "
+                    "(default 4)")
+    ce.add_argument("--budget", type=float, default=None,
+                    help="with --refine: stop splitting after this many seconds")
+    ce.add_argument("-o", "--output", help="save the certified map (status per leaf)")
+    ce.add_argument("--json", action="store_true")
+    ce.add_argument("--quiet", action="store_true", help="no progress bar")
+    ce.set_defaults(func=cmd_certify)
+    vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
+    vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    vp.add_argument("--json", action="store_true")
+    vp.set_defaults(func=cmd_verify_paper)
     return p
 
 

@@ -41,6 +41,10 @@ class Map:
         labels of boundary leaves), -1 padded.
     seconds : float
         Wall time of the subdivision.
+    status : (L,) int8 or None
+        Certificate of each leaf (:mod:`certify.maps`: 1 certified, 0
+        undecided, -1 contradicted, 2 boundary proved to straddle), or None
+        for a map that has not been certified.
     """
 
     region: Region
@@ -54,6 +58,7 @@ class Map:
     seen: np.ndarray
     seconds: float = 0.0
     extra: dict = field(default_factory=dict)
+    status: np.ndarray | None = None
 
     @property
     def n_leaves(self) -> int:
@@ -89,6 +94,10 @@ class Map:
 
     def equals(self, other: "Map") -> bool:
         """Same domain, geometry, depths and leaves (timing ignored)."""
+        if (self.status is None) != (other.status is None):
+            return False
+        if self.status is not None and not np.array_equal(self.status, other.status):
+            return False
         return (self.meta() | {"seconds": 0} == other.meta() | {"seconds": 0}
                 and all(np.array_equal(getattr(self, k), getattr(other, k))
                         for k in ("level", "coords", "label", "proven", "seen")))
@@ -105,10 +114,12 @@ class Map:
         folder = os.path.dirname(os.path.abspath(path))
         fd, tmp = tempfile.mkstemp(prefix=".udom-", suffix=".npz", dir=folder)
         try:
+            arrays = dict(level=self.level, coords=self.coords, label=self.label,
+                          proven=self.proven, seen=self.seen)
+            if self.status is not None:
+                arrays["status"] = self.status
             with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, meta=np.array(json.dumps(self.meta())),
-                                    level=self.level, coords=self.coords,
-                                    label=self.label, proven=self.proven, seen=self.seen)
+                np.savez_compressed(fh, meta=np.array(json.dumps(self.meta())), **arrays)
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):
@@ -126,6 +137,7 @@ class Map:
                                      "make one with 'udom map ... -o FILE.npz'")
                 meta = json.loads(str(data["meta"]))
                 arrays = {k: data[k] for k in ("level", "coords", "label", "proven", "seen")}
+                status = data["status"] if "status" in data.files else None
         except InputError:
             raise
         except FileNotFoundError:
@@ -142,8 +154,11 @@ class Map:
         geom = Geometry(**meta["geometry"])
         region = make_region(meta["space"], meta["slice"], geom)
         n = arrays["coords"].shape[1] if arrays["coords"].ndim == 2 else -1
-        if n != region.ndim or len({len(a) for a in arrays.values()}) != 1:
+        lengths = {len(a) for a in arrays.values()}
+        if status is not None:
+            lengths.add(len(status))
+        if n != region.ndim or len(lengths) != 1:
             raise InputError(f"{path}: leaf arrays are inconsistent; the file is corrupt")
         return cls(region=region, geom=geom, depth=int(meta["depth"]),
                    min_depth=int(meta["min_depth"]), seconds=float(meta["seconds"]),
-                   extra=meta.get("extra", {}), **arrays)
+                   extra=meta.get("extra", {}), status=status, **arrays)

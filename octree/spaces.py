@@ -36,21 +36,46 @@ def full_domain(space: int, geom: Geometry):
 
 
 # --- safe expressions for slice values ---------------------------------------
-_FUNCS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin,
-          "acos": math.acos, "atan": math.atan, "sqrt": math.sqrt,
-          "arcsin": math.asin, "arccos": math.acos, "arctan": math.atan}
-_CONSTS = {"pi": math.pi, "e": math.e}
+_NAMES = ("sin", "cos", "tan", "asin", "acos", "atan", "sqrt")
+_ALIASES = {"arcsin": "asin", "arccos": "acos", "arctan": "atan"}
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
 
 
-def parse_value(text: str) -> float:
+def _float_lib():
+    return ({n: getattr(math, n) for n in _NAMES}, {"pi": math.pi, "e": math.e}, float)
+
+
+def _arb_lib():
+    import flint
+    funcs = {n: getattr(flint.arb, n) for n in ("sin", "cos", "tan", "atan", "sqrt")}
+    funcs["asin"] = flint.arb.asin
+    funcs["acos"] = flint.arb.acos
+
+    def number(v):
+        # a literal as written: 0.1 is the decimal 1/10, not its float
+        from fractions import Fraction
+        q = Fraction(repr(v)) if isinstance(v, float) else Fraction(v)
+        return flint.arb(q.numerator) / q.denominator
+    return funcs, {"pi": flint.arb.pi(), "e": flint.arb(1).exp()}, number
+
+
+def parse_value(text: str, *, exact: bool = False, angle: bool = False):
     """Evaluate a number written as an expression, e.g. ``pi-asin(1/6)``.
 
     Only numbers, ``pi``, ``e``, + - * / ** and the functions sin, cos, tan,
     asin, acos, atan, sqrt are accepted: the expression is walked as an AST,
     never passed to ``eval``.
+
+    Parameters
+    ----------
+    exact : bool
+        Return an arb ball that contains the exact value (the certifier's
+        enclosure of a slice) instead of a float.
+    angle : bool
+        Bring the value into ``[-pi, pi)``.
     """
+    funcs, consts, number = _arb_lib() if exact else _float_lib()
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError:
@@ -60,27 +85,40 @@ def parse_value(text: str) -> float:
     def ev(node):
         if isinstance(node, ast.Expression):
             return ev(node.body)
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-            return float(node.value)
-        if isinstance(node, ast.Name) and node.id in _CONSTS:
-            return _CONSTS[node.id]
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+                and not isinstance(node.value, bool):
+            return number(node.value)
+        if isinstance(node, ast.Name) and node.id in consts:
+            return consts[node.id]
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
             v = ev(node.operand)
             return -v if isinstance(node.op, ast.USub) else v
         if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
             return _BINOPS[type(node.op)](ev(node.left), ev(node.right))
-        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                and node.func.id in _FUNCS and len(node.args) == 1 and not node.keywords):
-            return _FUNCS[node.func.id](ev(node.args[0]))
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                and len(node.args) == 1 and not node.keywords:
+            name = _ALIASES.get(node.func.id, node.func.id)
+            if name in funcs:
+                return funcs[name](ev(node.args[0]))
         raise InputError(f"{text!r}: only numbers, pi, + - * / ** and "
                          "sin cos tan asin acos atan sqrt are allowed")
 
     try:
-        value = float(ev(tree))
+        value = ev(tree)
     except (ValueError, ZeroDivisionError, OverflowError) as exc:
         raise InputError(f"cannot evaluate {text!r}: {exc}")
+    if exact:
+        if not value.is_finite():
+            raise InputError(f"the value {text!r} is not a finite number")
+        if angle:
+            k = math.floor((float(value.mid()) + math.pi) / (2 * math.pi))
+            value = value - 2 * k * consts["pi"]
+        return value
+    value = float(value)
     if not math.isfinite(value):
         raise InputError(f"the value {text!r} is not a finite number")
+    if angle:
+        value = (value + math.pi) % (2 * math.pi) - math.pi
     return value
 
 
@@ -146,12 +184,10 @@ def make_region(space, slice_text: str | None, geom: Geometry) -> Region:
         if name not in coords:
             raise InputError(f"cannot slice the {'workspace' if space == WORKSPACE else 'joint'}"
                              f" space at {name!r}; its coordinates are {', '.join(coords)}")
-        value = parse_value(expr)
         j = coords.index(name)
-        if name in ANGLES:
-            # angles are periodic: bring the value into [-pi, pi)
-            value = (value + math.pi) % (2 * math.pi) - math.pi
-        elif not lo[j] <= value <= hi[j]:
+        # angles are periodic: parse_value brings them into [-pi, pi)
+        value = parse_value(expr, angle=name in ANGLES)
+        if name not in ANGLES and not lo[j] <= value <= hi[j]:
             raise InputError(f"slice {name}={value:g} lies outside the domain "
                              f"[{lo[j]:g}, {hi[j]:g}] of {name}")
         fixed[j] = value

@@ -54,3 +54,40 @@ def test_bad_input_one_line_exit_2(args):
     assert "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert r.stderr.startswith("udom: error:")
+
+
+def test_certify_and_refine_json(tmp_path):
+    src, out = tmp_path / "m.npz", tmp_path / "c.npz"
+    assert udom("map", "joint", "--slice", "alpha2=asin(1/6)", "--depth", "7", "-o",
+                str(src), "--quiet").returncode == 0
+    r = udom("certify", str(src), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for k in ("leaves", "certified", "contradicted", "undecided", "straddle",
+              "certified_measure_fraction", "seconds", "regions"):
+        assert k in d
+    assert d["contradicted"] == 0
+    assert d["certified"] + d["undecided"] + d["straddle"] == d["leaves"]
+    r = udom("certify", str(src), "--refine", "--levels", "2", "-o", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    d2 = json.loads(r.stdout)
+    assert d2["certified_measure_fraction"] > d["certified_measure_fraction"]
+    assert d2["depth"] == 9 and out.exists()
+    text = udom("certify", str(out))
+    assert text.returncode == 0 and "certified" in text.stdout
+
+
+def test_verify_paper_lines_and_exit_status():
+    r = udom("verify-paper")
+    assert r.returncode == 0, r.stdout + r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert len(lines) == 7 and all(line.startswith("PASS") for line in lines)
+    d = json.loads(udom("verify-paper", "--json", "--geometry", "l2=2.5,a=0.5").stdout)
+    assert d["passed"] and any(c["passed"] is None for c in d["checks"])
+
+
+def test_certify_refuses_a_file_that_is_not_a_map(tmp_path):
+    bad = tmp_path / "x.npz"
+    bad.write_bytes(b"not a zip")
+    r = udom("certify", str(bad))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1

@@ -1,0 +1,134 @@
+"""Exact layer of the certifier: rational points, slice enclosures, root counts.
+
+A DKP count is proved at one rational point (issue 3, item 4): the joint point
+``(rho1^2, y, K)`` of a rational pose (or joint point) has rational
+coefficients in the quartic of MODEL.md, and its number of real roots on the
+projective line (``t = tan(phi/2)``, ``t = infinity`` being ``phi = pi``) is
+counted exactly: arb's ``arb_fmpz_poly_complex_roots`` (python-flint
+``fmpz_poly.complex_roots``) isolates every root and returns the real ones
+with an imaginary part that is exactly zero, so the count is rigorous.
+
+Angles are given rational points through the tan-half map: ``T`` is a float
+(a rational), ``cos = (1 - T^2)/(1 + T^2)`` and ``sin = 2T/(1 + T^2)`` are then
+rational, and the angle ``2 atan(T)`` is checked to lie in its box with an arb
+ball, so the point is proved to be inside the box.
+"""
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import flint
+
+from . import intervals as ia
+
+
+def quartic(y: Fraction, K: Fraction, r2: Fraction, a: Fraction, b: Fraction):
+    """The DKP quartic in ``t`` (MODEL.md) as an exact ``fmpq_poly``.
+
+    ``(u t^2 + v)^2 + (y t^2 - 2 a t + y)^2 - rho1^2 (1 + t^2)^2`` with
+    ``u = K + a + b``, ``v = K - a - b``, ``r2 = rho1^2``.
+    """
+    u, v = K + a + b, K - a - b
+    desc = [u * u + y * y - r2, -4 * a * y, 2 * u * v + 4 * a * a + 2 * y * y - 2 * r2,
+            -4 * a * y, v * v + y * y - r2]
+    return flint.fmpq_poly([flint.fmpq(c.numerator, c.denominator) for c in reversed(desc)])
+
+
+def projective_real_roots(p) -> int | None:
+    """Number of real roots of a quartic on the projective line, or None.
+
+    A drop of the degree by one is one root at ``t = infinity``. Returns None
+    (not proved) when the roots are not simple: the polynomial is zero, drops
+    by two degrees or more (a multiple root at infinity), or shares a factor
+    with its derivative.
+    """
+    if p.is_zero():
+        return None
+    drop = 4 - p.degree()
+    if drop >= 2:
+        return None
+    if p.gcd(p.derivative()).degree() > 0:
+        return None
+    roots = p.numer().complex_roots()
+    return drop + sum(m for r, m in roots if r.imag.is_zero())
+
+
+def _tan_half(T: Fraction):
+    d = 1 + T * T
+    return (1 - T * T) / d, 2 * T / d
+
+
+def angle_point(lo: float, hi: float):
+    """A rational ``T`` with ``2 atan(T)`` proved inside ``(lo, hi)``, or None.
+
+    Tries the float tangent of the midpoint, then of points at 1/4 and 3/4.
+    """
+    if not (-math.pi <= lo < hi <= math.pi + 1e-12):
+        return None
+    for f in (0.5, 0.25, 0.75):
+        m = lo + f * (hi - lo)
+        T = math.tan(0.5 * m)
+        if not math.isfinite(T):
+            continue
+        ball = 2 * flint.arb(T).atan()
+        if ball > lo and ball < hi:
+            return Fraction(T)
+    return None
+
+
+def _inside(v: float, lo: float, hi: float) -> bool:
+    return lo <= v <= hi
+
+
+def workspace_count(blo, bhi, geom) -> int | None:
+    """Proved DKP count of one rational pose in the box ``[blo, bhi]`` (x, y, phi).
+
+    The caller has proved the box reachable and off S_P and S_C, so the count
+    is the count of every pose of the box.
+    """
+    l2, l3, a, b = geom.as_fractions()
+    x = Fraction(0.5 * blo[0] + 0.5 * bhi[0])
+    yf = 0.5 * blo[1] + 0.5 * bhi[1]
+    T = angle_point(blo[2], bhi[2])
+    if T is None or not (_inside(float(x), blo[0], bhi[0]) and _inside(yf, blo[1], bhi[1])):
+        return None
+    y = Fraction(yf)
+    c, s = _tan_half(T)
+    K = x + b * c
+    r2 = (x - a * c) ** 2 + (y - a * s) ** 2
+    return projective_real_roots(quartic(y, K, r2, a, b))
+
+
+def joint_count(blo, bhi, geom) -> int | None:
+    """Proved DKP count of one rational joint point in ``[blo, bhi]`` (rho1, alpha2, alpha3)."""
+    l2, l3, a, b = geom.as_fractions()
+    rho = Fraction(0.5 * blo[0] + 0.5 * bhi[0])
+    T2 = angle_point(blo[1], bhi[1])
+    T3 = angle_point(blo[2], bhi[2])
+    if T2 is None or T3 is None or not _inside(float(rho), blo[0], bhi[0]):
+        return None
+    y = l2 * _tan_half(T2)[1]
+    K = l3 * _tan_half(T3)[0]
+    return projective_real_roots(quartic(y, K, rho * rho, a, b))
+
+
+def slice_enclosure(text: str, angle: bool) -> tuple[float, float]:
+    """Float bounds that contain the exact value of a slice expression.
+
+    The expression (``asin(1/6)``, ``0.5``...) is evaluated with arb balls
+    (:func:`octree.spaces.parse_value` with ``exact=True``). A value that is
+    exactly a float gives a thin interval; any other value is widened to
+    ``+-2**-40`` (relative, at least absolute) so that the slab holds
+    rational points (:func:`angle_point`); the certificate then holds on the
+    whole slab, which contains the exact slice.
+    """
+    from octree.spaces import parse_value
+    ball = parse_value(text, exact=True, angle=angle)
+    mid = float(ball.mid())
+    if ball.rad() == 0 and flint.arb(mid) == ball:
+        return (mid, mid)
+    pad = 2.0 ** -40 * max(1.0, abs(mid))
+    lo = ia._dn(float(ball.lower())) - pad
+    hi = ia._up(float(ball.upper())) + pad
+    return (lo, hi)

@@ -1,0 +1,205 @@
+"""The map certificate (issue 3, item 4): proofs checked against exact values.
+
+Every proved sign is compared with the exact value of the polynomial at a
+rational point of the box (python-flint, no floats); every proved DKP count
+with the float model at many points; planted mistakes must be caught.
+"""
+from dataclasses import replace
+from fractions import Fraction
+
+import flint
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from certify import exact
+from certify.maps import (CERTIFIED, CONTRADICTED, STRADDLE, UNDECIDED, certify_map,
+                          leaf_signs, refine, region_report)
+from octree import Geometry, dkp
+from octree.algebra import joint_discriminant, workspace_polynomials
+from octree.labels import WORKSPACE, decode, point_labels
+from octree.maps import Map
+
+
+def _fq(v: Fraction):
+    return flint.fmpq(v.numerator, v.denominator)
+
+
+def exact_value(poly, point):
+    """A flint polynomial's exact value at a rational point (Fractions)."""
+    total = Fraction(0)
+    for mon, cf in poly.terms():
+        t = Fraction(int(cf.p), int(cf.q))
+        for v, e in zip(point, mon):
+            t *= v ** int(e)
+        total += t
+    return total
+
+
+def _sgn(q):
+    return (q > 0) - (q < 0)
+
+
+@pytest.fixture(scope="module")
+def certs(slice_map, joint_map):
+    return certify_map(slice_map), certify_map(joint_map)
+
+
+def test_paper_slices_have_no_contradicted_leaf(slice_map, joint_map, certs):
+    for m, c in zip((slice_map, joint_map), certs):
+        assert (c.status == CONTRADICTED).sum() == 0, c.reasons[:5]
+        s = c.summary(m)
+        assert s["certified"] + s["straddle"] + s["undecided"] == m.n_leaves
+        # a boundary leaf is never certified, only proved to straddle
+        assert not np.any((m.label < 0) & (c.status == CERTIFIED))
+        assert not np.any((m.label >= 0) & (c.status == STRADDLE))
+        assert s["certified_measure_fraction"] > 0.95
+        assert c.counted == c.components > 0
+
+
+def test_proved_counts_match_the_model_at_random_points(slice_map, joint_map, certs, rng):
+    for m, c in zip((slice_map, joint_map), certs):
+        idx = rng.choice(np.flatnonzero(c.status == CERTIFIED), 400)
+        lo, hi = m.box_bounds()
+        P = np.tile(m.region.fixed, (idx.size, 1))
+        P[:, m.region.axis_index] = rng.uniform(lo[idx], hi[idx])
+        codes = point_labels(m.region.space_name, P)
+        assert np.array_equal(codes, m.label[idx])
+
+
+def test_planted_mistakes_are_caught(slice_map, certs):
+    c = certs[0]
+    cert = np.flatnonzero((c.status == CERTIFIED) & (slice_map.label > 0))
+    label = slice_map.label.copy()
+    i, j = cert[0], cert[len(cert) // 2]
+    label[i] ^= 2            # flip the S_P sign bit
+    label[j] ^= (6 << 2)     # change the DKP count (2 <-> 4, or 4 -> 2)
+    bad = certify_map(replace(slice_map, label=label))
+    assert bad.status[i] == CONTRADICTED and bad.status[j] == CONTRADICTED
+    why = dict(bad.reasons)
+    assert "S_P" in why[i] and "DKP" in why[j]
+    assert (bad.status == CONTRADICTED).sum() == 2
+
+
+def test_a_box_straddling_sp_is_never_certified(slice_map, certs):
+    c = certs[0]
+    strad = np.flatnonzero(c.status == STRADDLE)
+    # give the straddling leaves the label of their centre, as a careless map would
+    label = slice_map.label.copy()
+    label[strad] = slice_map.seen[strad, 0]
+    c2 = certify_map(replace(slice_map, label=label))
+    assert not np.any(c2.status[strad] == CERTIFIED)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-3.9, 3.9), st.floats(-2.9, 2.9), st.floats(-3.1, 3.1),
+       st.integers(2, 14), st.floats(0, 1), st.floats(0, 1), st.floats(0, 1))
+def test_workspace_signs_agree_with_exact_values(x, y, phi, lev, u, v, w):
+    """A proved sign of S_P or S_C is the sign of the exact value at a rational point."""
+    m = _one_box_map("workspace", None)
+    h = 2.0 ** -lev
+    lo = np.array([x, y, phi])
+    hi = lo + h * np.array([8.0, 6.0, 6.28])
+    blo, bhi = lo.copy(), hi.copy()
+    s = _box_signs(m, blo, bhi)
+    T = exact.angle_point(blo[2], min(bhi[2], np.pi))
+    if T is None:
+        return
+    xq = Fraction(blo[0] + u * (bhi[0] - blo[0]))
+    yq = Fraction(blo[1] + v * (bhi[1] - blo[1]))
+    if not (blo[0] <= xq <= bhi[0] and blo[1] <= yq <= bhi[1]):
+        return
+    wp = workspace_polynomials(Geometry())
+    c_, s_ = (1 - T * T) / (1 + T * T), 2 * T / (1 + T * T)
+    pt = (xq, yq, c_, s_)
+    if s[0] == 1:
+        assert abs(yq) < 3 and abs(xq + c_) < 3
+        if s[1] != 0:
+            assert _sgn(exact_value(wp.sp, pt)) == s[1]
+        if s[2] != 0:
+            assert _sgn(exact_value(wp.sc, pt)) == s[2]
+    elif s[0] == -1:
+        assert abs(yq) >= 3 or abs(xq + c_) >= 3
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0, 6.3), st.floats(-3.1, 3.1), st.floats(-3.1, 3.1), st.integers(2, 14))
+def test_joint_signs_agree_with_exact_values(r, a2, a3, lev):
+    m = _one_box_map("joint", None)
+    h = 2.0 ** -lev
+    blo = np.array([r, a2, a3])
+    bhi = blo + h * np.array([6.4, 6.28, 6.28])
+    s = _box_signs(m, blo, bhi)
+    T2 = exact.angle_point(blo[1], min(bhi[1], np.pi))
+    T3 = exact.angle_point(blo[2], min(bhi[2], np.pi))
+    if T2 is None or T3 is None or s[2] == 0:
+        return
+    rq = Fraction(0.5 * blo[0] + 0.5 * bhi[0])
+    y = 3 * 2 * T2 / (1 + T2 * T2)
+    K = 3 * (1 - T3 * T3) / (1 + T3 * T3)
+    jd, _ = joint_discriminant(Geometry())
+    assert _sgn(exact_value(jd, (rq, y, K))) == s[2]
+    # and the DKP count at that point agrees with the discriminant's sign:
+    # disc < 0 <=> exactly two real solutions
+    n = exact.projective_real_roots(exact.quartic(y, K, rq * rq, Fraction(1), Fraction(1)))
+    assert (n == 2) == (s[2] < 0)
+
+
+def _one_box_map(space, slice_text):
+    from octree.spaces import make_region
+    region = make_region(space, slice_text, Geometry())
+    n = region.ndim
+    return Map(region=region, geom=Geometry(), depth=0, min_depth=0,
+               level=np.zeros(1, np.int8), coords=np.zeros((1, n), np.int64),
+               label=np.zeros(1, np.int16), proven=np.zeros(1, np.uint8),
+               seen=np.zeros((1, 1), np.int16))
+
+
+def _box_signs(m, blo, bhi):
+    """Signs over an arbitrary box, through the certifier's kernel."""
+    r = m.region
+    m2 = replace(m, region=replace(r, lo=blo, hi=bhi))
+    return leaf_signs(m2)[0]
+
+
+def test_exact_count_handles_a_root_at_phi_pi():
+    a = b = Fraction(1)
+    y, K = Fraction(1, 2), Fraction(1, 3)
+    r2 = (K + a + b) ** 2 + y * y          # f(pi) = 0: the quartic loses its t^4 term
+    p = exact.quartic(y, K, r2, a, b)
+    assert p.degree() == 3
+    n = exact.projective_real_roots(p)
+    rho1 = float(r2) ** 0.5
+    count, _ = dkp(np.array([[rho1, np.arcsin(1 / 6), np.arccos(1 / 9)]]))
+    assert n == count[0]
+    # a double root is refused, not counted
+    sq = flint.fmpq_poly([1, -2, 1]) * flint.fmpq_poly([1, 0, 1])
+    assert exact.projective_real_roots(sq) is None
+
+
+def test_refine_certifies_more_and_round_trips(tmp_path):
+    from octree import build_map
+    m = build_map("workspace", "y=0.5", depth=7)
+    c0 = certify_map(m).summary(m)
+    r, c, origin = refine(m, levels=2)
+    s = c.summary(r)
+    assert s["contradicted"] == 0
+    assert s["certified_measure_fraction"] > c0["certified_measure_fraction"]
+    assert r.depth == 9 and origin.shape == (r.n_leaves,)
+    assert np.isclose(r.measures().sum(), m.measures().sum())
+    rep = region_report(r, c, m, origin)
+    assert sum(row["certified_components"] for row in rep[:-1]) >= rep[-1][
+        "certified_components_total"]
+    p = tmp_path / "c.npz"
+    r.save(p)
+    back = Map.load(p)
+    assert back.equals(r) and np.array_equal(back.status, c.status)
+
+
+def test_exact_slice_enclosure_holds_the_slice_value():
+    lo, hi = exact.slice_enclosure("asin(1/6)", True)
+    ball = flint.arb(1) / 6
+    assert lo < ball.asin() and ball.asin() < hi
+    assert exact.slice_enclosure("0.5", False) == (0.5, 0.5)
+    lo, hi = exact.slice_enclosure("0.1", False)
+    assert Fraction(lo) < Fraction(1, 10) < Fraction(hi)
