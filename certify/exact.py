@@ -113,7 +113,7 @@ def joint_count(blo, bhi, geom) -> int | None:
     return projective_real_roots(quartic(y, K, rho * rho, a, b))
 
 
-def slice_enclosure(text: str, angle: bool) -> tuple[float, float]:
+def slice_enclosure(text: str, angle: bool, pad: bool = True) -> tuple[float, float]:
     """Float bounds that contain the exact value of a slice expression.
 
     The expression (``asin(1/6)``, ``0.5``...) is evaluated with arb balls
@@ -121,14 +121,17 @@ def slice_enclosure(text: str, angle: bool) -> tuple[float, float]:
     exactly a float gives a thin interval; any other value is widened to
     ``+-2**-40`` (relative, at least absolute) so that the slab holds
     rational points (:func:`angle_point`); the certificate then holds on the
-    whole slab, which contains the exact slice.
+    whole slab, which contains the exact slice. ``pad=False`` gives the
+    tightest float enclosure instead.
     """
     from octree.spaces import parse_value
     ball = parse_value(text, exact=True, angle=angle)
     mid = float(ball.mid())
     if ball.rad() == 0 and flint.arb(mid) == ball:
         return (mid, mid)
-    pad = 2.0 ** -40 * max(1.0, abs(mid))
-    lo = ia._dn(float(ball.lower())) - pad
-    hi = ia._up(float(ball.upper())) + pad
+    lo = ia._dn(float(ball.lower()))
+    hi = ia._up(float(ball.upper()))
+    if pad:
+        width = 2.0 ** -40 * max(1.0, abs(mid))
+        lo, hi = ia._dn(lo - width), ia._up(hi + width)
     return (lo, hi)

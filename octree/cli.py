@@ -155,6 +155,26 @@ def cmd_verify_paper(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_cusps(args) -> int:
+    from certify.cusps import find_cusps
+    from .geometry import Geometry
+
+    out = find_cusps(args.slice, Geometry.parse(args.geometry))
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"{len(out['cusps'])} cusp points in {out['slice']} "
+          f"({out['boxes_examined']} boxes, {out['seconds']:.2f} s); other cusps "
+          f"{'excluded' if out['excluded_elsewhere'] else 'NOT excluded'} elsewhere")
+    for c in out["cusps"]:
+        parts = []
+        for k in ("rho1", "alpha3", "phi"):
+            lo, hi = c[k]
+            parts.append(f"{k} in [{lo:.15g}, {hi:.15g}]")
+        print("  " + ", ".join(parts) + ("  (triple root)" if c["triple_root"] else ""))
+    return 0
+
+
 def _depth(text):
     try:
         v = int(text)
@@ -200,6 +220,12 @@ def parser() -> argparse.ArgumentParser:
     ce.add_argument("--json", action="store_true")
     ce.add_argument("--quiet", action="store_true", help="no progress bar")
     ce.set_defaults(func=cmd_certify)
+    cu = sub.add_parser("cusps", help="certified cusp points of a joint slice")
+    cu.add_argument("--slice", default="alpha2=asin(1/6)",
+                    help="alpha2=VALUE (default alpha2=asin(1/6), the paper's)")
+    cu.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    cu.add_argument("--json", action="store_true")
+    cu.set_defaults(func=cmd_cusps)
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
     vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     vp.add_argument("--json", action="store_true")

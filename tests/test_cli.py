@@ -91,3 +91,13 @@ def test_certify_refuses_a_file_that_is_not_a_map(tmp_path):
     bad.write_bytes(b"not a zip")
     r = udom("certify", str(bad))
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_cusps_json():
+    r = udom("cusps", "--slice", "alpha2=asin(1/6)", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["excluded_elsewhere"] is True
+    assert all(set(c) >= {"rho1", "alpha3", "phi"} for c in d["cusps"])
+    r = udom("cusps", "--slice", "y=0.5")
+    assert r.returncode == 2 and "alpha2" in r.stderr

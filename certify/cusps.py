@@ -1,0 +1,277 @@
+"""Cusp points of a joint slice, certified (issue 3, item 5).
+
+A cusp point of the joint space is a joint point where three DKP solutions
+meet: a triple root in ``phi`` of
+
+    f(phi) = (K - c cos phi)^2 + (y - a sin phi)^2 - rho1^2,   c = a + b,
+
+(eq. 10 read as in MODEL.md: ``y = l2 sin alpha2``, ``K = l3 cos alpha3``).
+``f' = f'' = 0`` does not involve ``rho1``, so in a slice ``alpha2 = const``
+the cusps are the solutions ``(K, phi)`` of the 2x2 system
+
+    g1 = f'/2  = (K - c cos phi) c sin phi - (y - a sin phi) a cos phi = 0
+    g2 = f''/2 = c^2 sin^2 phi + (K - c cos phi) c cos phi + a^2 cos^2 phi
+                 + (y - a sin phi) a sin phi = 0,
+
+with ``rho1 = sqrt((K - c cos phi)^2 + (y - a sin phi)^2)`` and, for each
+``|K| < l3``, two cusps ``alpha3 = +-acos(K / l3)``.
+
+Method: branch and prune over ``[-l3, l3] x [-pi, pi]`` with outward-rounded
+interval enclosures of ``g1, g2`` (a box is discarded when either excludes
+0), then the Krawczyk operator on each cluster of remaining boxes proves
+existence and uniqueness of one zero in an inflated hull of the cluster, and
+is iterated until the zero's box is narrower than ``tol``. Every remaining
+box lies in a box with a proved unique zero, so no other cusp exists in the
+slice: ``excluded_elsewhere``. ``f''' = 2 dg2/dphi`` is proved non-zero on each
+box, so every cusp is a triple root exactly (not a quadruple one).
+
+The slice value is enclosed with arb (:func:`certify.exact.slice_enclosure`),
+so ``y`` is an interval holding the exact ``l2 sin alpha2``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import flint
+import numpy as np
+from numba import prange
+
+from . import intervals as ia
+from ._jit import jit, pjit
+from .exact import slice_enclosure
+
+
+@jit
+def _g(K, P, Y, a, c):
+    """Enclosures of (g1, g2, g3 = dg2/dphi) over the box K x P (module notes)."""
+    C = ia.cos(P)
+    S = ia.sin(P)
+    u = ia.sub(K, ia.scale(c, C))            # K - c cos
+    v = ia.sub(Y, ia.scale(a, S))            # y - a sin
+    g1 = ia.sub(ia.scale(c, ia.mul(u, S)), ia.scale(a, ia.mul(v, C)))
+    g2 = ia.add(ia.add(ia.scale(c * c, ia.sqr(S)), ia.scale(c, ia.mul(u, C))),
+                ia.add(ia.scale(a * a, ia.sqr(C)), ia.scale(a, ia.mul(v, S))))
+    # g3 = 4 (c^2 - a^2) sin cos - c K sin + a y cos, with c^2 - a^2 enclosed
+    d = ia.sub(ia.mul((c, c), (c, c)), ia.mul((a, a), (a, a)))
+    g3 = ia.add(ia.sub(ia.mul(ia.scale(4.0, d), ia.mul(S, C)), ia.scale(c, ia.mul(K, S))),
+                ia.scale(a, ia.mul(Y, C)))
+    return g1, g2, g3
+
+
+@jit
+def _jac(K, P, Y, a, c):
+    """Enclosure of the Jacobian of (g1, g2) in (K, phi) over a box."""
+    C = ia.cos(P)
+    S = ia.sin(P)
+    g1, g2, g3 = _g(K, P, Y, a, c)
+    return ia.scale(c, S), g2, ia.scale(c, C), g3
+
+
+@pjit
+def _prune(boxes, ylo, yhi, a, c, keep):
+    """``keep[i]``: box i may hold a zero of (g1, g2)."""
+    Y = (ylo, yhi)
+    for i in prange(boxes.shape[0]):
+        g1, g2, _ = _g((boxes[i, 0], boxes[i, 1]), (boxes[i, 2], boxes[i, 3]), Y, a, c)
+        keep[i] = ia.sign(g1) == 0 and ia.sign(g2) == 0
+
+
+@dataclass
+class Cusp:
+    """One certified cusp: enclosures (lo, hi) of its coordinates."""
+
+    rho1: tuple
+    alpha3: tuple
+    phi: tuple
+    K: tuple
+    triple: bool   # f''' proved non-zero: exactly three solutions meet
+
+    def as_dict(self) -> dict:
+        return {"rho1": list(self.rho1), "alpha3": list(self.alpha3),
+                "phi": list(self.phi), "K": list(self.K), "triple_root": self.triple}
+
+
+def _krawczyk(X, Y, a, c, tol, max_iter=60):
+    """Prove one zero of (g1, g2) in box X = ((Klo, Khi), (plo, phi)).
+
+    Returns (proved, box): ``proved`` when ``K(X)`` lies in the interior of
+    the first X (existence and uniqueness in X, Krawczyk 1969 / Moore 1977),
+    ``box`` then an enclosure of the zero narrower than ``tol`` (or the last
+    iterate).
+    """
+    first = None
+    for _ in range(max_iter):
+        m = [0.5 * X[0][0] + 0.5 * X[0][1], 0.5 * X[1][0] + 0.5 * X[1][1]]
+        Mk, Mp = (m[0], m[0]), (m[1], m[1])
+        g1, g2, _ = _g(Mk, Mp, Y, a, c)
+        jm = _jac(Mk, Mp, Y, a, c)
+        A = np.array([[0.5 * (jm[0][0] + jm[0][1]), 0.5 * (jm[1][0] + jm[1][1])],
+                      [0.5 * (jm[2][0] + jm[2][1]), 0.5 * (jm[3][0] + jm[3][1])]])
+        try:
+            Yi = np.linalg.inv(A)
+        except np.linalg.LinAlgError:
+            return False, X
+        if not np.all(np.isfinite(Yi)):
+            return False, X
+        J = _jac(X[0], X[1], Y, a, c)
+        Jm = ((J[0], J[1]), (J[2], J[3]))
+        G = (g1, g2)
+        D = (ia.sub(X[0], Mk), ia.sub(X[1], Mp))
+        new = []
+        for i in range(2):
+            acc = (m[i], m[i])
+            for j in range(2):
+                acc = ia.sub(acc, ia.scale(Yi[i, j], G[j]))
+            for j in range(2):
+                # (I - Yi J)_{ij}
+                e = (1.0, 1.0) if i == j else (0.0, 0.0)
+                for k in range(2):
+                    e = ia.sub(e, ia.scale(Yi[i, k], Jm[k][j]))
+                acc = ia.add(acc, ia.mul(e, D[j]))
+            new.append(acc)
+        inside = all(X[i][0] < new[i][0] and new[i][1] < X[i][1] for i in range(2))
+        if first is None:
+            if not inside:
+                return False, X
+            first = X
+        nxt = tuple(ia.intersect(X[i], new[i]) for i in range(2))
+        if any(math.isnan(v[0]) for v in nxt):
+            return False, X
+        width = max(nxt[0][1] - nxt[0][0], nxt[1][1] - nxt[1][0])
+        if width < tol or nxt == X:
+            return True, nxt
+        X = nxt
+    return True, X
+
+
+def _clusters(boxes):
+    """Groups of boxes whose closures touch (scipy connected components)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    n = boxes.shape[0]
+    if n == 0:
+        return []
+    lo0, hi0, lo1, hi1 = (boxes[:, k] for k in range(4))
+    touch = ((lo0[:, None] <= hi0[None, :]) & (lo0[None, :] <= hi0[:, None])
+             & (lo1[:, None] <= hi1[None, :]) & (lo1[None, :] <= hi1[:, None]))
+    i, j = np.nonzero(touch)
+    _, lab = connected_components(coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)),
+                                  directed=False)
+    return [boxes[lab == k] for k in range(lab.max() + 1)]
+
+
+def _acos_interval(lo, hi):
+    """Outward float bounds of acos over [lo, hi] within (-1, 1), via arb."""
+    b_lo = flint.arb(hi).acos()   # acos decreases
+    b_hi = flint.arb(lo).acos()
+    return ia._dn(float(b_lo.lower())), ia._up(float(b_hi.upper()))
+
+
+def find_cusps(slice_text: str = "alpha2=asin(1/6)", geom=None, *, tol: float = 1e-12,
+               prune_width: float = 1e-3, max_boxes: int = 2_000_000) -> dict:
+    """All cusp points of a joint slice ``alpha2 = value``, certified.
+
+    Parameters
+    ----------
+    slice_text : str
+        ``"alpha2=..."``; the value is any expression of
+        :func:`octree.spaces.parse_value`.
+    geom : Geometry, optional
+    tol : float
+        Width below which each cusp's (K, phi) box is reported.
+    prune_width : float
+        Boxes narrower than this are left to the Krawczyk test.
+
+    Returns
+    -------
+    dict with ``cusps`` (list of :class:`Cusp` dicts), ``excluded_elsewhere``
+    (bool: every zero of the system in the slice is one of ``cusps``),
+    ``undecided`` (hulls of clusters where the Krawczyk test failed; then
+    ``excluded_elsewhere`` is False), ``boxes_examined``, ``seconds``.
+    """
+    from octree.errors import InputError
+    from octree.geometry import Geometry
+    geom = geom or Geometry()
+    name, _, expr = (s.strip() for s in slice_text.partition("="))
+    if name != "alpha2" or not expr:
+        raise InputError("cusps are found in a joint slice alpha2=VALUE, "
+                         "e.g. --slice alpha2=asin(1/6)")
+    t0 = time.perf_counter()
+    alo, ahi = slice_enclosure(expr, angle=True, pad=False)
+    A2 = ia.sin((alo, ahi))
+    Y = ia.scale(geom.l2, A2)
+    a, b, l3 = geom.a, geom.b, geom.l3
+    c = a + b
+    # the domain, widened by one ulp so that its closure holds phi = +-pi, K = +-l3
+    boxes = np.array([[ia._dn(-l3), ia._up(l3), ia._dn(-math.pi), ia._up(math.pi)]])
+    small = []
+    examined = 0
+    while boxes.shape[0]:
+        examined += boxes.shape[0]
+        if examined > max_boxes:
+            raise InputError("cusp search exceeded its box budget; the slice may hold a "
+                             "curve of degenerate points")
+        keep = np.empty(boxes.shape[0], dtype=np.bool_)
+        _prune(boxes, Y[0], Y[1], a, c, keep)
+        boxes = boxes[keep]
+        wk = boxes[:, 1] - boxes[:, 0]
+        wp = boxes[:, 3] - boxes[:, 2]
+        done = np.maximum(wk, wp) < prune_width
+        small.append(boxes[done])
+        boxes = boxes[~done]
+        # bisect along the wider side
+        alongk = wk[~done] >= wp[~done]
+        mk = 0.5 * (boxes[:, 0] + boxes[:, 1])
+        mp = 0.5 * (boxes[:, 2] + boxes[:, 3])
+        left = boxes.copy()
+        right = boxes.copy()
+        left[alongk, 1] = mk[alongk]
+        right[alongk, 0] = mk[alongk]
+        left[~alongk, 3] = mp[~alongk]
+        right[~alongk, 2] = mp[~alongk]
+        boxes = np.concatenate([left, right])
+    small = np.concatenate(small) if small else np.empty((0, 4))
+    roots, excluded, failed = [], True, []
+    for cl in _clusters(small):
+        hull = (cl[:, 0].min(), cl[:, 1].max(), cl[:, 2].min(), cl[:, 3].max())
+        pad_k = 0.5 * (hull[1] - hull[0]) + 1e-9
+        pad_p = 0.5 * (hull[3] - hull[2]) + 1e-9
+        X = ((hull[0] - pad_k, hull[1] + pad_k), (hull[2] - pad_p, hull[3] + pad_p))
+        ok, box = _krawczyk(X, Y, a, c, tol)
+        if not ok:
+            excluded = False
+            failed.append({"K": [hull[0], hull[1]], "phi": [hull[2], hull[3]],
+                           "boxes": int(cl.shape[0])})
+            continue
+        roots.append((X, box))
+    # the same zero found from two clusters: merge (each X holds one zero only)
+    unique = []
+    for X, box in roots:
+        same = [u for u in unique if all(u[0][i][0] <= box[i][0] and box[i][1] <= u[0][i][1]
+                                         for i in range(2))]
+        if not same:
+            unique.append((X, box))
+    cusps = []
+    for X, (Kb, Pb) in unique:
+        if Kb[1] < -l3 or Kb[0] > l3:
+            continue   # alpha3 would not be real
+        _, _, g3 = _g(Kb, Pb, Y, a, c)
+        C, S = ia.cos(Pb), ia.sin(Pb)
+        r = ia.sqrt(ia.add(ia.sqr(ia.sub(Kb, ia.scale(c, C))), ia.sqr(ia.sub(Y, ia.scale(a, S)))))
+        q = ia.div(Kb, (l3, l3))
+        if not (q[0] > -1.0 and q[1] < 1.0):
+            excluded = False   # a zero at alpha3 = 0 or pi: not isolated in the slice
+            failed.append({"K": list(Kb), "phi": list(Pb), "boxes": 0})
+            continue
+        lo3, hi3 = _acos_interval(q[0], q[1])
+        for sgn in (1, -1):
+            a3 = (lo3, hi3) if sgn > 0 else (-hi3, -lo3)
+            cusps.append(Cusp(rho1=r, alpha3=a3, phi=Pb, K=Kb, triple=ia.sign(g3) != 0))
+    cusps.sort(key=lambda u: (u.alpha3[0], u.rho1[0]))
+    return {"slice": slice_text, "geometry": geom.as_dict(),
+            "cusps": [u.as_dict() for u in cusps], "excluded_elsewhere": excluded,
+            "boxes_examined": int(examined), "clusters": len(roots),
+            "undecided": failed,
+            "seconds": time.perf_counter() - t0}

@@ -1,0 +1,79 @@
+"""Cusp points of the joint slice (issue 3, item 5), checked independently."""
+import numpy as np
+import pytest
+
+from certify import intervals as ia
+from certify.cusps import find_cusps
+from octree import Geometry, dkp
+from octree.algebra import kernel_polynomials
+
+
+@pytest.fixture(scope="module")
+def paper_cusps():
+    return find_cusps("alpha2=asin(1/6)")
+
+
+def test_cusps_are_certified_and_narrow(paper_cusps):
+    cs = paper_cusps["cusps"]
+    assert paper_cusps["excluded_elsewhere"] and not paper_cusps["undecided"]
+    assert len(cs) == 4       # compared with the paper's "four" in the report
+    for c in cs:
+        for k in ("rho1", "alpha3", "phi"):
+            lo, hi = c[k]
+            assert lo <= hi and hi - lo < 1e-9
+        assert c["triple_root"]
+    # the slice is symmetric under alpha3 -> -alpha3
+    a3 = sorted(c["alpha3"][0] for c in cs)
+    assert np.allclose(a3, sorted(-c["alpha3"][1] for c in cs))
+
+
+def test_three_dkp_solutions_meet_at_each_cusp(paper_cusps):
+    g = Geometry()
+    a2 = np.arcsin(1 / 6)
+    for c in paper_cusps["cusps"]:
+        rho1, a3, phi = (0.5 * (c[k][0] + c[k][1]) for k in ("rho1", "alpha3", "phi"))
+        y, K = 3 * np.sin(a2), 3 * np.cos(a3)
+
+        def f(p, d=0):
+            h = 1e-4
+            vals = [(K - 2 * np.cos(p + j * h)) ** 2 + (y - np.sin(p + j * h)) ** 2 - rho1 ** 2
+                    for j in (-1, 0, 1)]
+            return [vals[1], (vals[2] - vals[0]) / (2 * h),
+                    (vals[2] - 2 * vals[1] + vals[0]) / h ** 2][d]
+        assert abs(f(phi)) < 1e-9 and abs(f(phi, 1)) < 1e-6 and abs(f(phi, 2)) < 1e-4
+        # around the cusp the DKP count takes both values 2 and 4
+        t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+        Q = np.column_stack([rho1 + 0.02 * np.cos(t), np.full(t.size, a2),
+                             a3 + 0.02 * np.sin(t)])
+        counts, _ = dkp(Q, geom=g)
+        assert {2, 4} <= set(counts.tolist())
+
+
+def test_cusps_project_onto_sp_and_sc(paper_cusps):
+    """Paper IV.E: the cusps' projections lie where S_P = 0 meets S_C = 0."""
+    bank, _ = kernel_polynomials(Geometry())
+    for c in paper_cusps["cusps"]:
+        P = tuple(c["phi"])
+        X = ia.sub(tuple(c["K"]), ia.cos(P))          # x = K - b cos phi
+        C, S = ia.cos(P), ia.sin(P)
+        vlo = np.array([X[0], 0.5, C[0], S[0]])
+        vhi = np.array([X[1], 0.5, C[1], S[1]])
+        for f in (0, 1):
+            rows = slice(bank.offsets[4 * f], bank.offsets[4 * f + 1])
+            lo, hi = ia.poly_enclose(bank.exps[rows], bank.clo[rows], bank.chi[rows], vlo, vhi)
+            assert lo <= 0.0 <= hi
+
+
+def test_a_degenerate_slice_is_not_claimed_excluded():
+    # y = 0: sin(phi) divides g1, the system has a degenerate zero on phi = 0;
+    # the search must say it could not exclude, not report a certificate
+    out = find_cusps("alpha2=0")
+    assert out["excluded_elsewhere"] is False and out["undecided"]
+
+
+def test_other_geometry_and_bad_slice():
+    out = find_cusps("alpha2=1.2", Geometry(3, 3, 0.5, 1.5))
+    assert out["excluded_elsewhere"] and len(out["cusps"]) % 2 == 0
+    from octree.errors import InputError
+    with pytest.raises(InputError):
+        find_cusps("y=0.5")
