@@ -1,0 +1,211 @@
+"""Path certificate in a workspace slice (issue 3, item 6).
+
+A path is a polyline of poses ``(x, phi)`` in the slice ``y = y0``; segment
+``i`` is ``X(s) = (1 - s) X_i + s X_{i+1}``, ``s in [0, 1]``, between the
+float vertices exactly (the interval evaluation of ``(1 - s) X_i + s X_{i+1}``
+encloses the true segment, with no rounded direction vector).
+
+For S_P and S_C (section IV.B, IV.E; the trigonometric forms of
+:mod:`octree.algebra`, valid across ``phi = pi``) and for reachability, each
+segment is cut into pieces of ``s`` on which one of these is proved:
+
+* the polynomial keeps one sign (its enclosure excludes 0);
+* it crosses 0 exactly once: its derivative along the segment excludes 0 on
+  the piece and its proved signs at the two ends differ; the piece is then
+  narrowed by bisection to width ``tol`` in ``s`` (a crossing enclosure);
+* undecided: the piece reached ``min_width`` with neither (a tangency or a
+  crossing at a vertex); the path is then not certified.
+
+Enclosures are the natural one intersected with the mean-value form in
+``s`` with the exact gradient (``dP/ds = P_x dx + P_phi dphi``).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from . import intervals as ia
+from ._jit import jit
+from .boxes import tables
+
+
+@jit
+def _seg_enclose(be, bl, bh, offs, dmax, f, xa, xb, pa, pb, ylo, yhi, slo, shi):
+    """(P enclosure, dP/ds enclosure) of bank form ``f`` over ``s in [slo, shi]``."""
+    S = (slo, shi)
+    om = ia.sub((1.0, 1.0), S)
+    X = ia.add(ia.mul(om, (xa, xa)), ia.mul(S, (xb, xb)))
+    P = ia.add(ia.mul(om, (pa, pa)), ia.mul(S, (pb, pb)))
+    sm = 0.5 * slo + 0.5 * shi
+    Sm = (sm, sm)
+    omm = ia.sub((1.0, 1.0), Sm)
+    Xm = ia.add(ia.mul(omm, (xa, xa)), ia.mul(Sm, (xb, xb)))
+    Pm = ia.add(ia.mul(omm, (pa, pa)), ia.mul(Sm, (pb, pb)))
+    C, Sn = ia.cos(P), ia.sin(P)
+    Cm, Snm = ia.cos(Pm), ia.sin(Pm)
+    vlo = np.array([X[0], ylo, C[0], Sn[0]])
+    vhi = np.array([X[1], yhi, C[1], Sn[1]])
+    mlo = np.array([Xm[0], ylo, Cm[0], Snm[0]])
+    mhi = np.array([Xm[1], yhi, Cm[1], Snm[1]])
+    tb, tm = tables(vlo, vhi, mlo, mhi, dmax)
+    k = 4 * f
+    nat = ia.poly_enclose_table(be, bl, bh, offs[k], offs[k + 1], tb[0], tb[1])
+    vm = ia.poly_enclose_table(be, bl, bh, offs[k], offs[k + 1], tm[0], tm[1])
+    px = ia.poly_enclose_table(be, bl, bh, offs[k + 1], offs[k + 2], tb[0], tb[1])
+    pp = ia.poly_enclose_table(be, bl, bh, offs[k + 3], offs[k + 4], tb[0], tb[1])
+    dx = ia.sub((xb, xb), (xa, xa))
+    dp = ia.sub((pb, pb), (pa, pa))
+    deriv = ia.add(ia.mul(px, dx), ia.mul(pp, dp))
+    mv = ia.add(vm, ia.mul(deriv, ia.sub(S, Sm)))
+    return ia.intersect(nat, mv), deriv
+
+
+@jit
+def _seg_reach(g, xa, xb, pa, pb, ylo, yhi, slo, shi):
+    """+1 reachable on the whole piece, -1 nowhere, 0 undecided."""
+    S = (slo, shi)
+    om = ia.sub((1.0, 1.0), S)
+    X = ia.add(ia.mul(om, (xa, xa)), ia.mul(S, (xb, xb)))
+    P = ia.add(ia.mul(om, (pa, pa)), ia.mul(S, (pb, pb)))
+    W = ia.add(X, ia.scale(g[3], ia.cos(P)))
+    l2, l3 = g[0], g[1]
+    if ylo > -l2 and yhi < l2 and W[0] > -l3 and W[1] < l3:
+        return 1
+    if yhi <= -l2 or ylo >= l2 or W[1] <= -l3 or W[0] >= l3:
+        return -1
+    return 0
+
+
+def _pieces(sign_of, deriv_sign_of, tol, min_width):
+    """Cut [0, 1] into proved-sign pieces, single crossings and undecided pieces."""
+    signs, crossings, undecided = [], [], []
+    stack = [(0.0, 1.0)]
+    while stack:
+        lo, hi = stack.pop()
+        s = sign_of(lo, hi)
+        if s != 0:
+            signs.append((lo, hi, s))
+            continue
+        if deriv_sign_of(lo, hi) != 0:
+            a, b = sign_of(lo, lo), sign_of(hi, hi)
+            if a != 0 and b != 0 and a != b:
+                # exactly one zero; narrow it, keeping the sign change
+                while hi - lo > tol:
+                    m = 0.5 * lo + 0.5 * hi
+                    sm = sign_of(m, m)
+                    if sm == 0 or m <= lo or m >= hi:
+                        break
+                    if sm == a:
+                        lo = m
+                    else:
+                        hi = m
+                crossings.append((lo, hi, a, b))
+                continue
+        if hi - lo < min_width:
+            undecided.append((lo, hi))
+            continue
+        m = 0.5 * lo + 0.5 * hi
+        stack.append((m, hi))
+        stack.append((lo, m))
+    signs.sort()
+    crossings.sort()
+    undecided.sort()
+    merged = []
+    for lo, hi, sg in signs:
+        if merged and merged[-1][1] == lo and merged[-1][2] == sg:
+            merged[-1] = (merged[-1][0], hi, sg)
+        else:
+            merged.append((lo, hi, sg))
+    return merged, crossings, undecided
+
+
+def _at(va, vb, lo, hi):
+    """Enclosure of (1 - s) va + s vb over s in [lo, hi]."""
+    S = (lo, hi)
+    om = ia.sub((1.0, 1.0), S)
+    return list(ia.add(ia.mul(om, (va, va)), ia.mul(S, (vb, vb))))
+
+
+def certify_path(points, slice_text: str = "y=0.5", geom=None, *, tol: float = 1e-12,
+                 min_width: float = 1e-9) -> dict:
+    """Prove the signs of S_P and S_C along a polyline in a workspace slice.
+
+    Parameters
+    ----------
+    points : (N, 2) array-like of (x, phi)
+    slice_text : str
+        ``"y=VALUE"``.
+    tol : float
+        Width in ``s`` of each crossing enclosure.
+    min_width : float
+        Pieces narrower than this are left undecided.
+
+    Returns
+    -------
+    dict with ``sp_crossings`` and ``sc_crossings`` (lists of
+    ``{"segment", "s", "x", "phi", "from", "to"}``, enclosures as [lo, hi]),
+    ``sp_pieces``, ``sc_pieces`` (``{"segment", "s", "sign"}``),
+    ``reachable`` (bool, proved on the whole path), ``undecided`` and
+    ``certified`` (no undecided piece).
+    """
+    from octree.algebra import kernel_polynomials
+    from octree.errors import InputError
+    from octree.geometry import Geometry
+    from .exact import slice_enclosure
+    geom = geom or Geometry()
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 2 or P.shape[0] < 2:
+        raise InputError("a path needs at least two (x, phi) points")
+    if not np.all(np.isfinite(P)):
+        raise InputError("path points must be finite numbers")
+    name, _, expr = (s.strip() for s in slice_text.partition("="))
+    if name != "y" or not expr:
+        raise InputError("a path lives in a workspace slice y=VALUE, e.g. --slice y=0.5")
+    t0 = time.perf_counter()
+    ylo, yhi = slice_enclosure(expr, angle=False, pad=False)
+    bank = kernel_polynomials(geom)[0]
+    g = geom.as_array()
+    out = {"slice": slice_text, "points": P.tolist(), "sp_crossings": [], "sc_crossings": [],
+           "sp_pieces": [], "sc_pieces": [], "undecided": [], "reachable": True}
+    for i in range(P.shape[0] - 1):
+        xa, pa = P[i]
+        xb, pb = P[i + 1]
+        rs = _pieces(lambda lo, hi: _seg_reach(g, xa, xb, pa, pb, ylo, yhi, lo, hi),
+                     lambda lo, hi: 0, tol, min_width)
+        if rs[2] or any(s != 1 for *_, s in rs[0]):
+            out["reachable"] = False
+        for f, key in ((0, "sp"), (1, "sc")):
+            def sign_of(lo, hi, f=f):
+                v, _ = _seg_enclose(bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax,
+                                    f, xa, xb, pa, pb, ylo, yhi, lo, hi)
+                return ia.sign(v)
+
+            def dsign_of(lo, hi, f=f):
+                _, d = _seg_enclose(bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax,
+                                    f, xa, xb, pa, pb, ylo, yhi, lo, hi)
+                return ia.sign(d)
+
+            signs, crossings, undecided = _pieces(sign_of, dsign_of, tol, min_width)
+            out[f"{key}_pieces"] += [{"segment": i, "s": [lo, hi], "sign": int(s)}
+                                     for lo, hi, s in signs]
+            out[f"{key}_crossings"] += [
+                {"segment": i, "s": [lo, hi], "x": _at(xa, xb, lo, hi),
+                 "phi": _at(pa, pb, lo, hi), "from": int(a), "to": int(b)}
+                for lo, hi, a, b in crossings]
+            out["undecided"] += [{"segment": i, "polynomial": key, "s": [lo, hi]}
+                                 for lo, hi in undecided]
+    out["certified"] = not out["undecided"]
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def sign_at(poly_index: int, x: float, phi: float, y: float = 0.5, geom=None) -> int:
+    """Proved sign of S_P (0) or S_C (1) at one pose (0 when not proved)."""
+    from octree.algebra import kernel_polynomials
+    from octree.geometry import Geometry
+    bank = kernel_polynomials(geom or Geometry())[0]
+    v, _ = _seg_enclose(bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax, poly_index,
+                        x, x, phi, phi, y, y, 0.0, 0.0)
+    return ia.sign(v) if not math.isnan(v[0]) else 0

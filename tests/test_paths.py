@@ -1,0 +1,71 @@
+"""Path certificate (issue 3, item 6) against float evaluations and planted cases."""
+import numpy as np
+import pytest
+
+from certify.paths import certify_path, sign_at
+from octree import Geometry, det_a
+from octree.errors import InputError
+
+FIG10 = [(-1, 1), (0, 0.5), (1, -1), (0.5, -2)]
+
+
+def _pose(seg, s, pts):
+    (xa, pa), (xb, pb) = pts[seg], pts[seg + 1]
+    return (1 - s) * xa + s * xb, (1 - s) * pa + s * pb
+
+
+def _sc_float(x, phi, y=0.5):
+    c, s = np.cos(phi), np.sin(phi)
+    return (4 * y**4 + 36 * s * y**3 + (32 * x**2 + 35 * c**2 + 108 + 184 * x * c) * y**2
+            - 6 * s * (c**2 - 18 + 14 * x * c + 40 * x**2) * y
+            + (c + 4 * x + 3) * (c + 4 * x - 3) * (c - 2 * x) ** 2)
+
+
+def test_fig10_path_meets_no_parallel_singularity():
+    r = certify_path(FIG10)
+    assert r["certified"] and r["reachable"]
+    assert r["sp_crossings"] == []
+    signs = {p["sign"] for p in r["sp_pieces"]}
+    assert len(signs) == 1
+    # det A along the path, in floats, never changes sign either
+    s = np.linspace(0, 1, 200)
+    X = np.array([(*_pose(i, t, FIG10),) for i in range(3) for t in s])
+    d = det_a(np.column_stack([X[:, 0], np.full(len(X), 0.5), X[:, 1]]))
+    assert np.all(np.sign(d) == next(iter(signs)))
+
+
+def test_sc_crossings_are_sign_changes():
+    r = certify_path(FIG10)
+    assert r["sc_crossings"]
+    for c in r["sc_crossings"]:
+        lo, hi = c["s"]
+        assert hi - lo < 1e-11
+        before = _sc_float(*_pose(c["segment"], lo - 1e-6, FIG10))
+        after = _sc_float(*_pose(c["segment"], hi + 1e-6, FIG10))
+        assert np.sign(before) == c["from"] and np.sign(after) == c["to"]
+        x = 0.5 * sum(c["x"])
+        phi = 0.5 * sum(c["phi"])
+        assert abs(_sc_float(x, phi)) < 1e-8
+
+
+def test_a_path_across_sp_has_its_crossing_enclosed():
+    a, b = (0.0, 0.0), (0.0, 3.0)      # S_P = cos(phi)(1/2 + sin(phi)) changes sign at pi/2
+    assert sign_at(0, *a) != sign_at(0, *b)
+    r = certify_path([a, b])
+    assert r["certified"]
+    (c,) = r["sp_crossings"]
+    assert c["phi"][0] <= np.pi / 2 <= c["phi"][1] + 1e-12
+    assert c["from"] == sign_at(0, *a) and c["to"] == sign_at(0, *b)
+
+
+def test_a_path_starting_on_sp_is_not_certified():
+    r = certify_path([(0.0, np.pi / 2), (0.0, 2.5)])
+    assert not r["certified"] and r["undecided"]
+
+
+def test_bad_paths_are_refused():
+    for pts in ([(0, 0)], [(0, 0, 0), (1, 1, 1)], [(0, np.nan), (1, 1)]):
+        with pytest.raises(InputError):
+            certify_path(pts)
+    with pytest.raises(InputError):
+        certify_path(FIG10, "phi=0")
