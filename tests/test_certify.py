@@ -203,3 +203,29 @@ def test_exact_slice_enclosure_holds_the_slice_value():
     assert exact.slice_enclosure("0.5", False) == (0.5, 0.5)
     lo, hi = exact.slice_enclosure("0.1", False)
     assert Fraction(lo) < Fraction(1, 10) < Fraction(hi)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.floats(-4, 4), min_size=4, max_size=4),
+       st.lists(st.floats(0, 2), min_size=4, max_size=4),
+       st.lists(st.floats(0, 1), min_size=4, max_size=4), st.booleans())
+def test_bank_enclosures_hold_exact_values(lo, width, frac, joint):
+    """Each derived polynomial (value and gradient rows) encloses its exact value."""
+    from certify import intervals as ia
+    from octree.algebra import JOINT_VARS, TRIG_VARS, joint_form, workspace_form
+    from octree.algebra import kernel_polynomials
+    g = Geometry(3, 3, 1, 1)
+    wp = workspace_polynomials(g)
+    jd, _ = joint_discriminant(g)
+    polys = joint_form(jd) if joint else workspace_form(wp.sp) + workspace_form(wp.sc)
+    bank = kernel_polynomials(g)[1 if joint else 0]
+    nv = len(JOINT_VARS if joint else TRIG_VARS)
+    vlo = np.array(lo[:nv])
+    vhi = vlo + np.array(width[:nv])
+    pt = [Fraction(float(a + f * (b - a))) for a, b, f in zip(vlo, vhi, frac)]
+    pt = [min(max(p, Fraction(a)), Fraction(b)) for p, a, b in zip(pt, vlo, vhi)]
+    for k, poly in enumerate(polys):
+        rows = slice(bank.offsets[k], bank.offsets[k + 1])
+        e_lo, e_hi = ia.poly_enclose(bank.exps[rows], bank.clo[rows], bank.chi[rows], vlo, vhi)
+        v = exact_value(poly, pt)
+        assert Fraction(e_lo) <= v <= Fraction(e_hi)
