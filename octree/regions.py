@@ -91,6 +91,31 @@ def leaf_graph(m: Map):
     return src[keep], nb[keep]
 
 
+def locate(m: Map, P) -> np.ndarray:
+    """Index of the leaf holding each point (N, 3) of full coordinates, -1 outside.
+
+    Uses the same Morton keys as :func:`leaf_graph`: the holding leaf is the
+    one with the largest leaf key not above the point's finest-cell key.
+    Angles on periodic axes are wrapped into the domain first.
+    """
+    r = m.region
+    P = np.atleast_2d(np.asarray(P, dtype=np.float64))
+    V = P[:, r.axis_index].copy()
+    top = np.int64(1) << m.depth
+    for d in range(r.ndim):
+        if r.periodic[d]:
+            span = r.hi[d] - r.lo[d]
+            V[:, d] = r.lo[d] + np.mod(V[:, d] - r.lo[d], span)
+    u = (V - r.lo) / (r.hi - r.lo)
+    inside = np.all((u >= 0) & (u <= 1), axis=1) & np.all(np.isfinite(u), axis=1)
+    cells = np.clip(np.floor(np.nan_to_num(u) * top).astype(np.int64), 0, top - 1)
+    shift = (m.depth - m.level.astype(np.int64))
+    keys = _morton(m.coords << shift[:, None], m.depth)
+    order = np.argsort(keys, kind="stable")
+    pos = np.searchsorted(keys[order], _morton(cells, m.depth), side="right") - 1
+    return np.where(inside & (pos >= 0), order[np.maximum(pos, 0)], -1)
+
+
 @dataclass
 class Component:
     """A connected set of leaves sharing one key."""
