@@ -5,8 +5,9 @@
 ``udom regions FILE.npz [--json]``; ``udom certify FILE.npz [--refine]
 [-o FILE.npz] [--json]`` (exit 1 if a leaf is contradicted); ``udom
 verify-paper [--geometry ...] [--json]`` (exit 1 if a check fails); ``udom
-cusps --slice alpha2=asin(1/6) [--json]``. Bad input prints one line on
-stderr and exits with status 2.
+cusps --slice alpha2=asin(1/6) [--json]``; ``udom analyze [--slice y=0.5]``,
+``udom trajectory --slice y=0.5 --path "x,phi; ..."``, ``udom loop --slice
+alpha2=asin(1/6)``. Bad input prints one line on stderr and exits with status 2.
 """
 from __future__ import annotations
 
@@ -175,6 +176,82 @@ def cmd_cusps(args) -> int:
     return 0
 
 
+def cmd_analyze(args) -> int:
+    from .geometry import Geometry
+    from .report import analyze, text
+
+    out = analyze(args.slice, depth=args.depth, geom=Geometry.parse(args.geometry),
+                  quiet=args.quiet)
+    print(json.dumps(out) if args.json else text(out))
+    return 0
+
+
+def cmd_trajectory(args) -> int:
+    from .domains import analyze_map
+    from .geometry import Geometry
+    from .subdivision import build_map
+    from .trajectory import analyze_trajectory, parse_path, plot_trajectory
+
+    geom = Geometry.parse(args.geometry)
+    pts = parse_path(args.path)
+    an = analyze_map(build_map("workspace", args.slice, geom=geom, depth=args.depth))
+    out = analyze_trajectory(pts, args.slice, geom, analysis=an)
+    if args.plot:
+        plot_trajectory(out, an, args.plot, geom)
+    public = {k: v for k, v in out.items() if not k.startswith("_")}
+    if args.json:
+        print(json.dumps(public))
+        return 0
+    print(f"path {args.path} in {args.slice}: certified {out['certified']}, "
+          f"reachable {out['reachable']}")
+    print(f"  S_P crossings: {len(out['sp_crossings'])}; S_C crossings: "
+          f"{len(out['sc_crossings'])}")
+    for c in out["sc_crossings"]:
+        print(f"    S_C on segment {c['segment']}: x in [{c['x'][0]:.12g}, {c['x'][1]:.12g}], "
+              f"phi in [{c['phi'][0]:.12g}, {c['phi'][1]:.12g}] ({c['from']:+d} -> {c['to']:+d})")
+    seq = " -> ".join(f"B{d['basic_region']}{d['uniqueness_domains']}" for d in out["domains"])
+    print(f"  basic regions [uniqueness domains] visited: {seq}")
+    for s in out["swept_angles"]:
+        if tuple(s["mode"])[0] == 1:
+            print(f"  mode {s['mode']}: {s['degrees']:+.1f} degrees around cusp "
+                  f"(rho1 {s['cusp']['rho1']:.6f}, alpha3 {s['cusp']['alpha3']:.6f})")
+    print(f"  joins two uniqueness domains without a singularity: "
+          f"{out['joins_uniqueness_domains']}")
+    for r in out["reasons"]:
+        print(f"    {r}")
+    return 0
+
+
+def cmd_loop(args) -> int:
+    from certify.lift import lift_loop
+    from .geometry import Geometry
+    from .trajectory import plot_loop
+
+    geom = Geometry.parse(args.geometry)
+    centre = None
+    if args.centre:
+        from .trajectory import parse_path
+        centre = parse_path(args.centre + ";" + args.centre)[0]
+    out = lift_loop(args.slice, geom, centre=centre, radius=args.radius)
+    if args.plot and out.get("certified"):
+        plot_loop(out, args.plot, geom)
+    if args.json:
+        print(json.dumps(out))
+        return 0 if out["certified"] else 1
+    if not out["certified"]:
+        print(f"no certified lift of the loop around {out['centre']} (radius {out['radius']})")
+        return 1
+    what = ("changes assembly mode" if out["assembly_mode_changed"]
+            else "returns to its start pose" if out["returns_to_start"] else "is undecided")
+    print(f"loop of radius {out['radius']:.4g} around (rho1, alpha3) = "
+          f"({out['centre'][0]:.6f}, {out['centre'][1]:.6f}) in {out['slice']}, encircling "
+          f"cusps {out['encircled_cusps']}: the certified lift {what}")
+    print(f"  joint point (start = end): {out['joint_start']}")
+    print(f"  start pose {out['start_pose']}, end pose {out['end_pose']}")
+    print(f"  det A keeps sign {out['det_a_sign']:+d} on all {out['pieces']} pieces (proved)")
+    return 0
+
+
 def _depth(text):
     try:
         v = int(text)
@@ -226,6 +303,31 @@ def parser() -> argparse.ArgumentParser:
     cu.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     cu.add_argument("--json", action="store_true")
     cu.set_defaults(func=cmd_cusps)
+    an = sub.add_parser("analyze", help="basic regions, uniqueness domains, the paper's claims")
+    an.add_argument("--slice", default=None, help="y=VALUE (default: the 3D workspace)")
+    an.add_argument("--depth", type=_depth, default=None,
+                    help="map depth (default 10 for a slice, 6 in 3D)")
+    an.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    an.add_argument("--json", action="store_true")
+    an.add_argument("--quiet", action="store_true", help="no progress bar")
+    an.set_defaults(func=cmd_analyze)
+    tr = sub.add_parser("trajectory", help="analyse a path of poses in a workspace slice")
+    tr.add_argument("--slice", default="y=0.5")
+    tr.add_argument("--path", default="-1,1; 0,0.5; 1,-1; 0.5,-2",
+                    help="'x,phi; x,phi; ...' (default: the paper's Fig. 10 path)")
+    tr.add_argument("--depth", type=_depth, default=10)
+    tr.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    tr.add_argument("--plot", help="workspace and joint panels to FILE.png")
+    tr.add_argument("--json", action="store_true")
+    tr.set_defaults(func=cmd_trajectory)
+    lp = sub.add_parser("loop", help="certified lift of a loop around a cusp point")
+    lp.add_argument("--slice", default="alpha2=asin(1/6)")
+    lp.add_argument("--centre", help="rho1,alpha3 (default: the first cusp of the slice)")
+    lp.add_argument("--radius", type=float, default=None)
+    lp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png")
+    lp.add_argument("--json", action="store_true")
+    lp.set_defaults(func=cmd_loop)
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
     vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     vp.add_argument("--json", action="store_true")

@@ -327,9 +327,11 @@ def preimages_in(an: Analysis, domain_id: int, q, mode=(1, 1)) -> np.ndarray:
     """Number of DKP solutions of joint points ``q`` (in ``mode``) inside a domain.
 
     Solutions in boundary leaves are not counted; the second return value
-    says how many solutions fell in such leaves.
+    says how many solutions with the domain's sign of det A fell in such
+    leaves (those might belong to the domain).
     """
     regs = set(an.domains[domain_id]["basic_regions"])
+    aspect = an.domains[domain_id]["aspect"]
     count, poses = dkp(q, geom=an.map.geom)
     inside = np.zeros(len(count), dtype=np.int64)
     unknown = np.zeros(len(count), dtype=np.int64)
@@ -341,5 +343,7 @@ def preimages_in(an: Analysis, domain_id: int, q, mode=(1, 1)) -> np.ndarray:
         leaf = locate(an.map, sols)
         rid = np.where((leaf >= 0) & (an.map.label[leaf] >= 0), an.region_of_leaf[leaf], -1)
         inside[i] = sum(int(r) in regs for r in rid)
-        unknown[i] = int((rid < 0).sum())
+        # a solution in a boundary leaf is unknown only if it has the domain's aspect
+        other = np.sign(det_a(sols, geom=an.map.geom)) != aspect
+        unknown[i] = int(((rid < 0) & ~other).sum())
     return inside, unknown

@@ -26,20 +26,33 @@ def label_text(space: int, code: int) -> str:
             f"({d['dkp_pos']}+ / {d['dkp_neg']}-)")
 
 
-def plot_map(m: Map, path, regions=None, title=None) -> None:
-    """Draw a 2D map: one colour per label, region ids at interior points.
+def _colours(m: Map):
+    colour = {}
+    k = 0
+    for c in np.unique(m.label):
+        if c < 0:
+            colour[c] = "#000000"
+        elif m.region.space == WORKSPACE and c == 0:
+            colour[c] = "#E8E8E8"
+        else:
+            colour[c] = PALETTE[k % len(PALETTE)]
+            k += 1
+    return colour
+
+
+def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0) -> None:
+    """Draw a 2D map on matplotlib axes: one colour per label, region ids.
 
     Parameters
     ----------
+    ax : matplotlib Axes
     m : Map (2D)
-    path : output file (PNG)
     regions : list of :class:`octree.regions.Component`, optional
         Their ids are written at their interior points (small regions are
         skipped to keep the picture readable).
+    legend : bool
+        A legend of the labels, right of the axes.
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
 
@@ -47,23 +60,12 @@ def plot_map(m: Map, path, regions=None, title=None) -> None:
     if r.ndim != 2:
         raise ValueError("only 2D slices can be drawn; map a slice with --slice")
     lo, hi = m.box_bounds()
-    codes = np.unique(m.label)
-    colour = {}
-    k = 0
-    for c in codes:
-        if c < 0:
-            colour[c] = "#000000"
-        elif r.space == WORKSPACE and c == 0:
-            colour[c] = "#E8E8E8"
-        else:
-            colour[c] = PALETTE[k % len(PALETTE)]
-            k += 1
+    colour = _colours(m)
     verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
                       np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
                      axis=1)
-    fig, ax = plt.subplots(figsize=(8, 6.2), dpi=120)
     ax.add_collection(PolyCollection(verts, facecolors=[colour[c] for c in m.label],
-                                     edgecolors="none", linewidths=0))
+                                     edgecolors="none", linewidths=0, alpha=alpha))
     ax.set_xlim(r.lo[0], r.hi[0])
     ax.set_ylim(r.lo[1], r.hi[1])
     ax.set_xlabel(f"{r.axes[0]} [{UNITS[r.axes[0]]}]")
@@ -75,13 +77,36 @@ def plot_map(m: Map, path, regions=None, title=None) -> None:
                 ax.annotate(str(reg.id), reg.point, ha="center", va="center", fontsize=8,
                             bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.3",
                                       lw=0.5, alpha=0.85))
-    handles = [Patch(facecolor=colour[c], edgecolor="0.4", label=label_text(r.space, c))
-               for c in codes]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              frameon=False)
-    where = f", {r.slice_name} = {r.slice_value:.6g}" if r.slice_name else ""
-    ax.set_title(title or (f"RPR-2PRR {r.space_name}{where}: labels of "
-                           f"{m.n_leaves} leaves, depth {m.depth}"), fontsize=10)
+    if legend:
+        handles = [Patch(facecolor=c, edgecolor="0.4", label=label_text(r.space, k))
+                   for k, c in colour.items()]
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+                  frameon=False)
+
+
+def figure(*args, **kw):
+    """A matplotlib figure on the Agg backend (no screen needed)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt.subplots(*args, **kw)
+
+
+def save(fig, path) -> None:
+    import matplotlib.pyplot as plt
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_map(m: Map, path, regions=None, title=None) -> None:
+    """Draw a 2D map to a PNG file (see :func:`draw_map`)."""
+    if m.region.ndim != 2:
+        raise ValueError("only 2D slices can be drawn; map a slice with --slice")
+    fig, ax = figure(figsize=(8, 6.2), dpi=120)
+    draw_map(ax, m, regions)
+    r = m.region
+    where = f", {r.slice_name} = {r.slice_value:.6g}" if r.slice_name else ""
+    ax.set_title(title or (f"RPR-2PRR {r.space_name}{where}: labels of "
+                           f"{m.n_leaves} leaves, depth {m.depth}"), fontsize=10)
+    save(fig, path)

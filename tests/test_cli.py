@@ -101,3 +101,30 @@ def test_cusps_json():
     assert all(set(c) >= {"rho1", "alpha3", "phi"} for c in d["cusps"])
     r = udom("cusps", "--slice", "y=0.5")
     assert r.returncode == 2 and "alpha2" in r.stderr
+
+
+def test_analyze_trajectory_loop_json(tmp_path):
+    r = udom("analyze", "--slice", "y=0.5", "--depth", "8", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for k in ("w_aspects", "basic_regions", "uniqueness_domains", "cusps", "paper"):
+        assert k in d
+    assert len(d["uniqueness_domains"]) == 4          # one entry per working mode
+    assert all({"claim", "paper", "ours", "agree", "why"} <= set(p) for p in d["paper"])
+    png = tmp_path / "t.png"
+    r = udom("trajectory", "--slice", "y=0.5", "--path", "-1,1; 0,0.5; 1,-1; 0.5,-2",
+             "--depth", "8", "--json", "--plot", str(png))
+    assert r.returncode == 0, r.stderr
+    t = json.loads(r.stdout)
+    for k in ("sp_crossings", "sc_crossings", "domains", "swept_angles",
+              "joins_uniqueness_domains"):
+        assert k in t
+    assert all(set(c) >= {"x", "phi"} for c in t["sc_crossings"])
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    r = udom("loop", "--slice", "alpha2=asin(1/6)", "--json")
+    assert r.returncode == 0, r.stderr
+    lp = json.loads(r.stdout)
+    for k in ("start_pose", "end_pose", "joint_start", "joint_end", "certified"):
+        assert k in lp
+    r = udom("trajectory", "--path", "1,2")
+    assert r.returncode == 2

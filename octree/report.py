@@ -1,0 +1,164 @@
+"""``udom analyze``: the paper's analysis end to end, and its claims beside ours.
+
+Every number in the ``paper`` table is computed here from a map, the
+certifier or the DKP; the paper's figure is quoted beside it with the reason
+for any difference.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .domains import FRAGMENT, analyze_map
+from .geometry import Geometry
+from .model import MODES
+from .regions import components, leaf_graph, sampled_label
+
+
+def region_counts(m) -> dict:
+    """Regions of constant label, phi periodic and cut at phi = pi (fragments apart)."""
+    from .labels import decode
+    out = {}
+    for name, periodic in (("periodic", m.region.periodic),
+                           ("cut_at_pi", tuple(False for _ in m.region.periodic))):
+        mm = replace(m, region=replace(m.region, periodic=periodic))
+        _, regs = components(mm, sampled_label(mm), lambda c: decode(m.region.space, c),
+                             leaf_graph(mm))
+        reach = [r for r in regs if r.label.get("reachable")]
+        total = sum(r.measure for r in reach)
+        big = [r for r in reach if r.measure >= FRAGMENT * total]
+        out[name] = {"reachable": len(big),
+                     "unreachable": sum(1 for r in regs if not r.label.get("reachable")),
+                     "fragments": len(reach) - len(big)}
+    return out
+
+
+def paper_table(an, counts, cusps, fig10, three_d: bool) -> list[dict]:
+    """The claims of MODEL.md's list, the paper's figure and ours."""
+    rows = []
+
+    def row(claim, paper, ours, agree, why):
+        rows.append({"claim": claim, "paper": paper, "ours": ours, "agree": agree, "why": why})
+
+    where = "3D workspace" if three_d else f"slice {an.map.region.slice_text}"
+    row(f"W-aspects per working mode ({where})", 2, an.w_aspects, an.w_aspects == 2,
+        "components of the reachable set with one sign of det A = 2 S_P")
+    row("generalized aspects", "2x4", f"{an.w_aspects}x{len(MODES)}", an.w_aspects == 2,
+        "S_P does not depend on the working mode (verify-paper), so every W-aspect "
+        "exists in each of the 4 modes")
+    nc = len(cusps["cusps"])
+    row("cusp points in alpha2 = asin(1/6)", 4, nc,
+        nc == 4 and cusps["excluded_elsewhere"],
+        "certified by Krawczyk, boxes < 1e-9, no other cusp in the slice")
+    if not three_d:
+        p, c = counts["periodic"], counts["cut_at_pi"]
+        row('"10 regions" (Fig. 8)', 10,
+            f"{p['reachable']} reachable regions with phi periodic ({p['unreachable']} "
+            f"unreachable); {c['reachable']} reachable ({c['unreachable']} unreachable) "
+            "when cut at phi = pi", False,
+            "the paper's tan-half substitution cuts the slice at phi = pi, which splits "
+            f"regions crossing it: {p['reachable']} -> {c['reachable']}; the one region "
+            "still missing is not explained by the cut, a tangency or our resolution "
+            "(the count is stable from depth 8 to 14 and fragments are proved joined "
+            "by `udom certify --refine`); the paper does not list its 10 regions")
+    nd = len(an.domains)
+    row("uniqueness domains per working mode (Fig. 9)", 4, nd, nd == 4,
+        "maximal connected unions of basic regions of one aspect with disjoint images; "
+        "the same workspace sets in every mode (MODEL fact 4)")
+    if fig10 is not None:
+        row("Fig. 10 path joins two uniqueness domains without a singularity", True,
+            fig10["joins_uniqueness_domains"], fig10["joins_uniqueness_domains"],
+            "; ".join(fig10["reasons"]))
+        best = max(fig10["swept_angles"], key=lambda s: abs(s["degrees"]), default=None)
+        if best is not None:
+            row("Fig. 10 joint image encircles a cusp point", True,
+                f"{abs(best['degrees']):.1f} degrees around cusp {best['cusp']['index']} "
+                f"in mode {best['mode']}", abs(best["degrees"]) > 270,
+                "an open path cannot wind a full 360 degrees; the image turns almost once "
+                "around one cusp and little around the others")
+    row("CAD cells per aspect (41, 411)", "41 / 411", "not computed", None,
+        "cell counts belong to the paper's cylindrical decomposition, not to a box map")
+    return rows
+
+
+def analyze(slice_text: str | None = "y=0.5", *, depth: int | None = None,
+            geom: Geometry | None = None, quiet: bool = True) -> dict:
+    """Basic regions, uniqueness domains, cusps and the paper table (issue 4, item 5)."""
+    from certify.cusps import find_cusps
+    from .errors import InputError
+    from .subdivision import build_map
+    from .trajectory import FIG10_PATH, analyze_trajectory
+    geom = geom or Geometry()
+    three_d = slice_text is None
+    if not three_d and not slice_text.strip().startswith("y"):
+        raise InputError("analyze works in the workspace: --slice y=VALUE, or no slice for 3D")
+    depth = depth if depth is not None else (6 if three_d else 10)
+    t0 = time.perf_counter()
+    m = build_map("workspace", slice_text, geom=geom, depth=depth, quiet=quiet)
+    an = analyze_map(m)
+    counts = region_counts(m) if not three_d else None
+    if three_d:
+        cusp_slice = "alpha2=asin(1/6)"
+    else:
+        expr = slice_text.split("=", 1)[1].strip()
+        cusp_slice = f"alpha2=asin(({expr})/({geom.l2!r}))"
+    cusps = find_cusps(cusp_slice, geom)
+    paper_geom = geom == Geometry()
+    fig10 = None
+    if not three_d and paper_geom and abs(m.region.slice_value - 0.5) < 1e-15:
+        fig10 = analyze_trajectory(FIG10_PATH, slice_text, geom, analysis=an)
+    ref_cusps = cusps if cusp_slice == "alpha2=asin(1/6)" else find_cusps("alpha2=asin(1/6)", geom)
+    per_mode = []
+    for k, mode in enumerate(MODES):
+        per_mode.append({"mode": list(mode), "domains": [
+            {key: d[key] for key in ("id", "aspect", "basic_regions", "measure",
+                                     "separating_surfaces")} | {"joint_image": d["joint_images"][k]}
+            for d in an.domains]})
+    out = {"slice": slice_text, "depth": depth, "geometry": geom.as_dict(),
+           "leaves": m.n_leaves, "w_aspects": an.w_aspects,
+           "basic_regions": [r.as_dict() for r in an.regions],
+           "adjacency": [list(p) for p in an.adjacency],
+           "overlaps": an.overlaps,
+           "uniqueness_domains": per_mode, "cusps": cusps,
+           "region_counts": counts, "notes": an.notes,
+           "paper": paper_table(an, counts, ref_cusps, fig10, three_d) if paper_geom else [],
+           "seconds": time.perf_counter() - t0}
+    if fig10 is not None:
+        out["fig10"] = {k: v for k, v in fig10.items() if not k.startswith("_")}
+    return out
+
+
+def text(out: dict) -> str:
+    """The analysis as a few readable tables."""
+    lines = [f"workspace {'3D' if out['slice'] is None else 'slice ' + out['slice']}, depth "
+             f"{out['depth']}: {out['leaves']} leaves, {out['w_aspects']} W-aspects "
+             f"({out['seconds']:.1f} s)", "basic regions:",
+             f"{'id':>4} {'aspect':>6} {'dkp':>4} {'in asp':>6} {'measure':>10}  partners"]
+    partners = {}
+    for e in out["overlaps"]:
+        partners.setdefault(e["region"], []).append(e["partner"])
+    for r in out["basic_regions"]:
+        lines.append(f"{r['id']:>4} {r['aspect']:>+6d} {r['dkp']:>4} {r['dkp_in_aspect']:>6} "
+                     f"{r['measure']:>10.4g}  {sorted(set(partners.get(r['id'], [])))}")
+    doms = out["uniqueness_domains"][0]["domains"]
+    lines.append(f"uniqueness domains (the same in all {len(out['uniqueness_domains'])} "
+                 f"working modes): {len(doms)}")
+    for d in doms:
+        lines.append(f"  U{d['id']}: aspect {d['aspect']:+d}, basic regions "
+                     f"{d['basic_regions']}, measure {d['measure']:.4g}, separated by S_C "
+                     f"arcs {d['separating_surfaces']}")
+    c = out["cusps"]
+    lines.append(f"cusps in {c['slice']}: {len(c['cusps'])} (others excluded: "
+                 f"{c['excluded_elsewhere']})")
+    if out["paper"]:
+        lines.append("the paper's claims:")
+        for r in out["paper"]:
+            mark = {True: "agree", False: "DIFFER", None: "n/a"}[r["agree"]]
+            lines.append(f"  [{mark}] {r['claim']}: paper {r['paper']}, ours {r['ours']}")
+            if r["agree"] is not True:
+                lines.append(f"          why: {r['why']}")
+    for n in out["notes"]:
+        lines.append(f"note: {n}")
+    return "\n".join(lines)

@@ -1,0 +1,255 @@
+"""Trajectories in a workspace slice and their joint images (paper IV.F, Fig. 10).
+
+:func:`analyze_trajectory` follows a polyline of poses ``(x, phi)`` in a slice
+``y = y0``: which aspects, basic regions and uniqueness domains it visits
+(:mod:`octree.domains`), every S_P and S_C crossing with a certified
+enclosure (:func:`certify.paths.certify_path`), its joint image in each
+working mode, and the angle the image sweeps around each cusp point of the
+corresponding joint slice (``alpha2 = asin(y0 / l2)``, or ``pi -`` that for
+``cos alpha2 < 0``; the cusps' (rho1, alpha3) are the same in both, since
+the cusp system depends on y only).
+
+The swept angle is the total change of ``atan2(alpha3 - alpha3_c,
+rho1 - rho1_c)`` along the image, in degrees, in the raw (rho1, alpha3)
+coordinates of the paper's joint plots; for an open path it depends on those
+coordinates' scales, for a closed one it is 360 times the winding number.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import InputError
+from .geometry import Geometry
+from .model import MODES, ik
+from .regions import locate
+from .spaces import parse_value
+
+#: the path of the paper's Fig. 10, (x, phi) in the slice y = 1/2
+FIG10_PATH = "-1,1; 0,0.5; 1,-1; 0.5,-2"
+
+
+def parse_path(text: str) -> np.ndarray:
+    """Read ``"x,phi; x,phi; ..."`` (numbers or expressions such as ``pi/2``)."""
+    pts = []
+    for part in text.split(";"):
+        if not part.strip():
+            continue
+        vals = [v for v in part.split(",")]
+        if len(vals) != 2:
+            raise InputError(f"path point {part.strip()!r} must be 'x,phi'")
+        pts.append([parse_value(v) for v in vals])
+    if len(pts) < 2:
+        raise InputError("a path needs at least two points 'x,phi; x,phi'")
+    return np.array(pts)
+
+
+def _slice_y(slice_text: str) -> tuple[str, float]:
+    name, _, expr = (s.strip() for s in (slice_text or "").partition("="))
+    if name != "y" or not expr:
+        raise InputError("a trajectory lives in a workspace slice y=VALUE, e.g. --slice y=0.5")
+    return expr, parse_value(expr)
+
+
+def sample_path(P: np.ndarray, per_segment: int = 400):
+    """Dense samples (x, phi) of a polyline and their segment parameter."""
+    out, seg = [], []
+    for i in range(P.shape[0] - 1):
+        s = np.linspace(0, 1, per_segment, endpoint=(i == P.shape[0] - 2))
+        out.append((1 - s)[:, None] * P[i] + s[:, None] * P[i + 1])
+        seg.append(i + s)
+    return np.concatenate(out), np.concatenate(seg)
+
+
+def swept_angle(rho1, alpha3, centre) -> float:
+    """Total angle (degrees) swept by a curve around a point of the (rho1, alpha3) plane."""
+    ang = np.arctan2(alpha3 - centre[1], rho1 - centre[0])
+    d = np.diff(ang)
+    d = (d + np.pi) % (2 * np.pi) - np.pi
+    return float(np.degrees(d.sum()))
+
+
+def runs(values):
+    """Run-length list of the non-negative values of a sequence."""
+    out = []
+    for v in values:
+        if v < 0:
+            continue
+        if not out or out[-1] != v:
+            out.append(int(v))
+    return out
+
+
+def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None = None, *,
+                       analysis=None, depth: int = 10, per_segment: int = 400) -> dict:
+    """Everything the paper's Fig. 10 says of a path, computed (module notes).
+
+    Parameters
+    ----------
+    points : (N, 2) array-like of (x, phi), or a ``"x,phi; ..."`` string
+    slice_text : ``"y=VALUE"``
+    analysis : octree.domains.Analysis, optional
+        Of a map of the same slice; built at ``depth`` otherwise.
+
+    Returns
+    -------
+    dict with ``sp_crossings``, ``sc_crossings``, ``domains`` (the basic
+    regions visited in order, with their uniqueness domains), ``aspects``,
+    ``swept_angles``, ``joins_uniqueness_domains`` and ``reasons``.
+    """
+    from certify.cusps import find_cusps
+    from certify.paths import certify_path
+    from .domains import analyze_map
+    from .subdivision import build_map
+    geom = geom or Geometry()
+    P = parse_path(points) if isinstance(points, str) else np.asarray(points, dtype=float)
+    expr, y = _slice_y(slice_text)
+    if analysis is None:
+        analysis = analyze_map(build_map("workspace", slice_text, geom=geom, depth=depth))
+    an = analysis
+    m = an.map
+    cert = certify_path(P, slice_text, geom)
+    S, spar = sample_path(P, per_segment)
+    X = np.column_stack([S[:, 0], np.full(len(S), y), S[:, 1]])
+    leaf = locate(m, X)
+    reg = np.where((leaf >= 0) & (m.label[leaf] >= 0), an.region_of_leaf[leaf], -1)
+    seq = runs(reg)
+    by = {r.id: r for r in an.regions}
+    visited = [{"basic_region": r, "aspect": by[r].aspect, "dkp": by[r].dkp,
+                "uniqueness_domains": an.domain_of(r)} for r in seq]
+    aspects = []
+    for v in visited:
+        if not aspects or aspects[-1] != v["aspect"]:
+            aspects.append(v["aspect"])
+    # joint images and swept angles
+    cusps = find_cusps(f"alpha2=asin(({expr})/({geom.l2!r}))", geom)
+    centres = [(0.5 * sum(c["rho1"]), 0.5 * sum(c["alpha3"])) for c in cusps["cusps"]]
+    images, swept = [], []
+    for mode in MODES:
+        q, ok = ik(X, mode=mode, geom=geom)
+        a3 = np.unwrap(q[:, 2])
+        images.append({"mode": list(mode), "rho1": q[:, 0].tolist(), "alpha3": a3.tolist(),
+                       "alpha2": float(q[0, 1])})
+        for k, c in enumerate(centres):
+            if np.sign(c[1]) != mode[1]:
+                continue   # a cusp with sin alpha3 of the other sign is in another mode
+            swept.append({"cusp": {"rho1": c[0], "alpha3": c[1], "index": k},
+                          "mode": list(mode), "degrees": swept_angle(q[:, 0], a3, c)})
+    reasons = []
+    ok_path = cert["certified"] and cert["reachable"]
+    if not cert["reachable"]:
+        reasons.append("the path leaves the reachable workspace (a serial singularity)")
+    if not cert["certified"]:
+        reasons.append(f"{len(cert['undecided'])} pieces of the path are undecided "
+                       "(a tangency or a vertex on S_P or S_C)")
+    if cert["sp_crossings"]:
+        reasons.append(f"the path crosses S_P {len(cert['sp_crossings'])} times "
+                       "(parallel singularities)")
+    else:
+        reasons.append("S_P keeps one sign on the whole path (proved): no parallel singularity")
+    start = visited[0] if visited else None
+    end = visited[-1] if visited else None
+    joins = False
+    if start and end:
+        us, ue = set(start["uniqueness_domains"]), set(end["uniqueness_domains"])
+        if start["aspect"] != end["aspect"]:
+            reasons.append("start and end lie in different W-aspects")
+        elif not us or not ue:
+            reasons.append("an end lies in no uniqueness domain")
+        elif us & ue:
+            reasons.append(f"start and end share uniqueness domain(s) {sorted(us & ue)}")
+        else:
+            reasons.append(f"start in uniqueness domain(s) {sorted(us)}, end in {sorted(ue)}, "
+                           "none holding both")
+            joins = ok_path and not cert["sp_crossings"]
+    return {"slice": slice_text, "points": P.tolist(),
+            "sp_crossings": cert["sp_crossings"], "sc_crossings": cert["sc_crossings"],
+            "certified": cert["certified"], "reachable": cert["reachable"],
+            "domains": visited, "aspects": aspects, "cusps": cusps["cusps"],
+            "swept_angles": swept, "joins_uniqueness_domains": bool(joins),
+            "reasons": reasons, "_images": images, "_samples": S.tolist()}
+
+
+def plot_trajectory(result: dict, analysis, path, geom: Geometry | None = None,
+                    depth: int = 9) -> None:
+    """Workspace and joint panels of a trajectory, like the paper's Fig. 10."""
+    from .plot import draw_map, figure, save
+    from .subdivision import build_map
+    geom = geom or Geometry()
+    fig, (a1, a2) = figure(1, 2, figsize=(18, 6), dpi=100)
+    draw_map(a1, analysis.map, legend=True, alpha=0.75)
+    S = np.array(result["_samples"])
+    a1.plot(S[:, 0], S[:, 1], color="black", lw=2, label="path")
+    P = np.array(result["points"])
+    a1.plot(P[0, 0], P[0, 1], "o", color="white", mec="black", ms=8, label="start")
+    a1.plot(P[-1, 0], P[-1, 1], "s", color="white", mec="black", ms=8, label="end")
+    for c in result["sc_crossings"]:
+        a1.plot(np.mean(c["x"]), np.mean(c["phi"]), "v", color="#D55E00", ms=9)
+    for c in result["sp_crossings"]:
+        a1.plot(np.mean(c["x"]), np.mean(c["phi"]), "X", color="#0072B2", ms=9)
+    a1.plot([], [], "v", color="#D55E00", label="S_C crossing (certified)")
+    a1.plot([], [], "X", color="#0072B2", label="S_P crossing (certified)")
+    for r in analysis.regions:
+        a1.annotate(f"B{r.id}", r.point, fontsize=8, ha="center",
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.3", lw=0.5))
+    a1.legend(fontsize=8, loc="lower left")
+    a1.set_title(f"workspace, {result['slice']}: path and basic regions B", fontsize=10)
+    expr, y = _slice_y(result["slice"])
+    jm = build_map("joint", f"alpha2=asin(({expr})/({geom.l2!r}))", geom=geom, depth=depth)
+    draw_map(a2, jm, legend=True, alpha=0.6)
+    styles = {(1, 1): ("-", "black"), (1, -1): ("--", "#CC79A7")}
+    for im in result["_images"]:
+        key = tuple(im["mode"])
+        if key in styles:
+            ls, col = styles[key]
+            a3 = (np.array(im["alpha3"]) + np.pi) % (2 * np.pi) - np.pi
+            a2.plot(im["rho1"], a3, ls, color=col, lw=2, label=f"image, mode {key}")
+    for c in result["cusps"]:
+        a2.plot(np.mean(c["rho1"]), np.mean(c["alpha3"]), "*", color="#F0E442", mec="black",
+                ms=13)
+    a2.plot([], [], "*", color="#F0E442", mec="black", ms=13, label="cusp (certified)")
+    a2.legend(fontsize=8, loc="lower right")
+    a2.set_title(f"joint space, alpha2 = asin({expr}/{geom.l2:g}): images of the path",
+                 fontsize=10)
+    verdict = ("joins two uniqueness domains without a singularity"
+               if result["joins_uniqueness_domains"] else "does not join two uniqueness domains")
+    fig.suptitle(f"Trajectory {verdict}", fontsize=11)
+    save(fig, path)
+
+
+def plot_loop(result: dict, path, geom: Geometry | None = None, depth: int = 9) -> None:
+    """The loop in the joint slice and its certified lift in the workspace slice."""
+    from .plot import draw_map, figure, save
+    from .subdivision import build_map
+    geom = geom or Geometry()
+    fig, (a1, a2) = figure(1, 2, figsize=(18, 6), dpi=100)
+    jm = build_map("joint", result["slice"], geom=geom, depth=depth)
+    draw_map(a1, jm, legend=True, alpha=0.6)
+    p = result["path"]
+    a1.plot(p["rho1"], p["alpha3"], color="black", lw=2, label="joint loop")
+    a1.plot(result["joint_start"][0], result["joint_start"][2], "o", color="white",
+            mec="black", ms=8, label="start = end joint point")
+    a1.plot(*result["centre"], "*", color="#F0E442", mec="black", ms=13, label="centre")
+    a1.legend(fontsize=8, loc="lower right")
+    a1.set_title(f"joint space, {result['slice']}", fontsize=10)
+    y = result["start_pose"][1]
+    wm = build_map("workspace", f"y={y!r}", geom=geom, depth=depth)
+    draw_map(a2, wm, legend=True, alpha=0.6)
+    phi = np.array(p["phi"])
+    x = np.array(p["x"])
+    jump = np.flatnonzero(np.abs(np.diff(phi)) > np.pi) + 1
+    for seg_x, seg_p in zip(np.split(x, jump), np.split(phi, jump)):
+        a2.plot(seg_x, seg_p, color="black", lw=2)
+    a2.plot(result["start_pose"][0], result["start_pose"][2], "o", color="white",
+            mec="black", ms=8, label="start pose")
+    a2.plot(result["end_pose"][0], result["end_pose"][2], "s", color="white",
+            mec="black", ms=8, label="end pose")
+    a2.legend(fontsize=8, loc="lower left")
+    a2.set_title(f"workspace, y = {y:.6g}: the lift (det A sign {result['det_a_sign']:+d})",
+                 fontsize=10)
+    what = ("changes assembly mode" if result["assembly_mode_changed"]
+            else "returns to its start pose")
+    fig.suptitle(f"Certified lift {what}" if result["certified"] else "Lift not certified",
+                 fontsize=11)
+    save(fig, path)
