@@ -40,7 +40,7 @@ def _colours(m: Map):
     return colour
 
 
-def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0) -> None:
+def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=False) -> None:
     """Draw a 2D map on matplotlib axes: one colour per label, region ids.
 
     Parameters
@@ -51,7 +51,8 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0) -> None:
         Their ids are written at their interior points (small regions are
         skipped to keep the picture readable).
     legend : bool
-        A legend of the labels, right of the axes.
+        A legend of the labels, right of the axes (below them with
+        ``legend_below``); it stays when the caller adds a legend of its own.
     """
     from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
@@ -80,8 +81,12 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0) -> None:
     if legend:
         handles = [Patch(facecolor=c, edgecolor="0.4", label=label_text(r.space, k))
                    for k, c in colour.items()]
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-                  frameon=False)
+        from matplotlib.legend import Legend
+        # a Legend artist of its own, so that a caller's ax.legend() does not replace it
+        where = (dict(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2) if legend_below
+                 else dict(loc="upper left", bbox_to_anchor=(1.01, 1.0)))
+        ax.add_artist(Legend(ax, handles, [h.get_label() for h in handles], fontsize=8,
+                             frameon=False, **where))
 
 
 def figure(*args, **kw):
@@ -95,7 +100,11 @@ def figure(*args, **kw):
 def save(fig, path) -> None:
     import matplotlib.pyplot as plt
     fig.tight_layout()
-    fig.savefig(path)
+    from matplotlib.legend import Legend
+    # legends drawn outside the axes are not in the tight box unless named
+    extra = [a for ax in fig.axes for a in ax.artists if isinstance(a, Legend)]
+    extra += list(fig.texts) + [t for t in (getattr(fig, "_suptitle", None),) if t is not None]
+    fig.savefig(path, bbox_inches="tight", bbox_extra_artists=extra)
     plt.close(fig)
 
 

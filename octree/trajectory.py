@@ -177,8 +177,8 @@ def plot_trajectory(result: dict, analysis, path, geom: Geometry | None = None,
     from .plot import draw_map, figure, save
     from .subdivision import build_map
     geom = geom or Geometry()
-    fig, (a1, a2) = figure(1, 2, figsize=(18, 6), dpi=100)
-    draw_map(a1, analysis.map, legend=True, alpha=0.75)
+    fig, (a1, a2) = figure(1, 2, figsize=(15, 8), dpi=100)
+    draw_map(a1, analysis.map, alpha=0.75, legend_below=True)
     S = np.array(result["_samples"])
     a1.plot(S[:, 0], S[:, 1], color="black", lw=2, label="path")
     P = np.array(result["points"])
@@ -197,7 +197,7 @@ def plot_trajectory(result: dict, analysis, path, geom: Geometry | None = None,
     a1.set_title(f"workspace, {result['slice']}: path and basic regions B", fontsize=10)
     expr, y = _slice_y(result["slice"])
     jm = build_map("joint", f"alpha2=asin(({expr})/({geom.l2!r}))", geom=geom, depth=depth)
-    draw_map(a2, jm, legend=True, alpha=0.6)
+    draw_map(a2, jm, alpha=0.6, legend_below=True)
     styles = {(1, 1): ("-", "black"), (1, -1): ("--", "#CC79A7")}
     for im in result["_images"]:
         key = tuple(im["mode"])
@@ -223,9 +223,9 @@ def plot_loop(result: dict, path, geom: Geometry | None = None, depth: int = 9) 
     from .plot import draw_map, figure, save
     from .subdivision import build_map
     geom = geom or Geometry()
-    fig, (a1, a2) = figure(1, 2, figsize=(18, 6), dpi=100)
+    fig, (a1, a2) = figure(1, 2, figsize=(15, 8), dpi=100)
     jm = build_map("joint", result["slice"], geom=geom, depth=depth)
-    draw_map(a1, jm, legend=True, alpha=0.6)
+    draw_map(a1, jm, alpha=0.6, legend_below=True)
     p = result["path"]
     a1.plot(p["rho1"], p["alpha3"], color="black", lw=2, label="joint loop")
     a1.plot(result["joint_start"][0], result["joint_start"][2], "o", color="white",
@@ -235,7 +235,7 @@ def plot_loop(result: dict, path, geom: Geometry | None = None, depth: int = 9) 
     a1.set_title(f"joint space, {result['slice']}", fontsize=10)
     y = result["start_pose"][1]
     wm = build_map("workspace", f"y={y!r}", geom=geom, depth=depth)
-    draw_map(a2, wm, legend=True, alpha=0.6)
+    draw_map(a2, wm, alpha=0.6, legend_below=True)
     phi = np.array(p["phi"])
     x = np.array(p["x"])
     jump = np.flatnonzero(np.abs(np.diff(phi)) > np.pi) + 1
