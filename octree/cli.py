@@ -252,6 +252,21 @@ def cmd_loop(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    from .figures import FIGURES, write_all
+
+    only = None
+    if args.only:
+        only = [v.strip() for v in args.only.split(",") if v.strip()]
+        bad = [v for v in only if v not in FIGURES]
+        if bad:
+            raise InputError(f"unknown figure(s) {bad}; choose from {', '.join(FIGURES)}")
+    done = write_all(args.output, depth=args.depth, quiet=args.quiet, only=only)
+    for name, path in done.items():
+        print(f"{name}: {path}")
+    return 0
+
+
 def _depth(text):
     try:
         v = int(text)
@@ -328,6 +343,12 @@ def parser() -> argparse.ArgumentParser:
     lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png")
     lp.add_argument("--json", action="store_true")
     lp.set_defaults(func=cmd_loop)
+    fg = sub.add_parser("figures", help="write every figure of the paper, recomputed, as PNG")
+    fg.add_argument("-o", "--output", required=True, help="folder for NAME.png and NAME.md")
+    fg.add_argument("--depth", type=_depth, default=10, help="map depth (default 10)")
+    fg.add_argument("--only", help="comma-separated figure names")
+    fg.add_argument("--quiet", action="store_true", help="no progress bar")
+    fg.set_defaults(func=cmd_figures)
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
     vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     vp.add_argument("--json", action="store_true")

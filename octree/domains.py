@@ -323,6 +323,34 @@ def analyze_map(m: Map, *, samples: int = 48) -> Analysis:
                     domains=domains, w_aspects=len(w_aspects(m, graph)[1]), notes=notes)
 
 
+def region_at(an: Analysis, X) -> np.ndarray:
+    """Basic region of each pose (N, 3), -1 where there is none.
+
+    A pose in a uniform leaf takes that leaf's region. A pose in a boundary
+    leaf takes the region of the nearest uniform leaf that carries its own
+    (point) label: basic regions with one label are apart, so near the pose
+    that leaf is in the pose's region as soon as the map resolves it.
+    """
+    from .labels import point_labels
+    m = an.map
+    X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+    leaf = locate(m, X)
+    out = np.where((leaf >= 0) & (m.label[leaf] >= 0), an.region_of_leaf[leaf], -1)
+    todo = np.flatnonzero(out < 0)
+    if todo.size:
+        codes = point_labels("workspace", X[todo], geom=m.geom)
+        lo, hi = m.box_bounds()
+        ax = m.region.axis_index
+        for i, code in zip(todo, codes):
+            cand = np.flatnonzero((m.label == code) & (an.region_of_leaf >= 0))
+            if cand.size == 0:
+                continue
+            p = X[i, ax]
+            gap = np.maximum(0, np.maximum(lo[cand] - p, p - hi[cand]))
+            out[i] = an.region_of_leaf[cand[np.argmin((gap ** 2).sum(1))]]
+    return out
+
+
 def preimages_in(an: Analysis, domain_id: int, q, mode=(1, 1)) -> np.ndarray:
     """Number of DKP solutions of joint points ``q`` (in ``mode``) inside a domain.
 

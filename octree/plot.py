@@ -103,7 +103,7 @@ def save(fig, path) -> None:
     from matplotlib.legend import Legend
     # legends drawn outside the axes are not in the tight box unless named
     extra = [a for ax in fig.axes for a in ax.artists if isinstance(a, Legend)]
-    extra += list(fig.texts) + [t for t in (getattr(fig, "_suptitle", None),) if t is not None]
+    extra += list(fig.legends) + list(fig.texts) + [t for t in (getattr(fig, "_suptitle", None),) if t is not None]
     fig.savefig(path, bbox_inches="tight", bbox_extra_artists=extra)
     plt.close(fig)
 

@@ -114,6 +114,9 @@ def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None 
     X = np.column_stack([S[:, 0], np.full(len(S), y), S[:, 1]])
     leaf = locate(m, X)
     reg = np.where((leaf >= 0) & (m.label[leaf] >= 0), an.region_of_leaf[leaf], -1)
+    # the ends: in a boundary leaf, the nearest leaf with the end's own label
+    from .domains import region_at
+    reg[0], reg[-1] = region_at(an, X[[0, -1]])
     seq = runs(reg)
     by = {r.id: r for r in an.regions}
     visited = [{"basic_region": r, "aspect": by[r].aspect, "dkp": by[r].dkp,
@@ -171,9 +174,12 @@ def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None 
             "reasons": reasons, "_images": images, "_samples": S.tolist()}
 
 
-def plot_trajectory(result: dict, analysis, path, geom: Geometry | None = None,
-                    depth: int = 9) -> None:
-    """Workspace and joint panels of a trajectory, like the paper's Fig. 10."""
+def plot_trajectory(result: dict, analysis, path=None, geom: Geometry | None = None,
+                    depth: int = 9):
+    """Workspace and joint panels of a trajectory, like the paper's Fig. 10.
+
+    Saved to ``path`` (PNG), or returned as a figure when ``path`` is None.
+    """
     from .plot import draw_map, figure, save
     from .subdivision import build_map
     geom = geom or Geometry()
@@ -215,11 +221,16 @@ def plot_trajectory(result: dict, analysis, path, geom: Geometry | None = None,
     verdict = ("joins two uniqueness domains without a singularity"
                if result["joins_uniqueness_domains"] else "does not join two uniqueness domains")
     fig.suptitle(f"Trajectory {verdict}", fontsize=11)
+    if path is None:
+        return fig
     save(fig, path)
 
 
-def plot_loop(result: dict, path, geom: Geometry | None = None, depth: int = 9) -> None:
-    """The loop in the joint slice and its certified lift in the workspace slice."""
+def plot_loop(result: dict, path=None, geom: Geometry | None = None, depth: int = 9):
+    """The loop in the joint slice and its certified lift in the workspace slice.
+
+    Saved to ``path`` (PNG), or returned as a figure when ``path`` is None.
+    """
     from .plot import draw_map, figure, save
     from .subdivision import build_map
     geom = geom or Geometry()
@@ -252,4 +263,6 @@ def plot_loop(result: dict, path, geom: Geometry | None = None, depth: int = 9) 
             else "returns to its start pose")
     fig.suptitle(f"Certified lift {what}" if result["certified"] else "Lift not certified",
                  fontsize=11)
+    if path is None:
+        return fig
     save(fig, path)

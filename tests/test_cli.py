@@ -128,3 +128,15 @@ def test_analyze_trajectory_loop_json(tmp_path):
         assert k in lp
     r = udom("trajectory", "--path", "1,2")
     assert r.returncode == 2
+
+
+def test_figures_writes_pngs_and_tables(tmp_path):
+    r = udom("figures", "-o", str(tmp_path), "--depth", "6", "--only",
+             "singularities,aspects", "--quiet")
+    assert r.returncode == 0, r.stderr
+    for name in ("singularities", "aspects"):
+        png = tmp_path / f"{name}.png"
+        assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20000
+        assert "| quantity | paper | ours |" in (tmp_path / f"{name}.md").read_text()
+    r = udom("figures", "-o", str(tmp_path), "--only", "nonsense")
+    assert r.returncode == 2 and "unknown figure" in r.stderr
