@@ -7,11 +7,38 @@ the outward-rounding argument of :mod:`certify.intervals`. The fast map shares
 those interval kernels, so it inherits the same option (a test walks the AST of
 ``certify/`` and fails on any ``fastmath=``).
 
-``cache=True`` writes compiled kernels to ``__pycache__`` so that a user's
-second run skips compilation (the alternative, ahead-of-time compilation, would
-need a build step in ``pip install``).
+``cache=True`` writes compiled kernels to disk so that a user's second run
+skips compilation (the alternative, ahead-of-time compilation, would need a
+build step in ``pip install``). Numba invalidates a cached kernel when its own
+source file changes, not when a kernel it calls in another file does: a cached
+``certify.boxes`` kernel would go on running an old ``certify.intervals``.
+So the cache lives in a folder named by a hash of every source file of the
+two packages (``~/.cache/udom/numba-<hash>``, or under ``UDOM_CACHE_DIR``):
+any change of any kernel starts a fresh cache. ``NUMBA_CACHE_DIR``, when set,
+is left alone.
 """
+import hashlib
+import os
+from pathlib import Path
+
 import numba
+
+
+def _cache_dir() -> str:
+    root = Path(__file__).resolve().parent.parent
+    h = hashlib.sha256(numba.__version__.encode())
+    for pkg in ("certify", "octree"):
+        for f in sorted((root / pkg).glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    base = os.environ.get("UDOM_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "udom")
+    return os.path.join(base, "numba-" + h.hexdigest()[:16])
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = _cache_dir()
 
 #: options for serial kernels
 JIT_OPTIONS = dict(cache=True, nogil=True, error_model="numpy")

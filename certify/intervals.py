@@ -10,14 +10,21 @@ IntervalArithmetic.jl's ``BareInterval``):
 Rounding
 --------
 Every operation computes its bounds in round-to-nearest and then moves the
-lower bound one float down and the upper bound one float up with
-:func:`_dn` / :func:`_up` (``nextafter``), IntervalArithmetic.jl's ``:ulp``
-mode. Round-to-nearest errs by at most half an ulp, so one step outwards
-always encloses the exact bound; the FPU mode is never touched (Numba cannot
-set it, and a changed mode would leak into NumPy). The price is one ulp of
-width even where the operation was exact; the rejected alternative, TwoSum /
-TwoProd error-free transforms, would need an FMA that Numba does not expose
-portably. Results that are exact by construction (a product with a zero
+lower bound down and the upper bound up with :func:`_dn` / :func:`_up`, as
+IntervalArithmetic.jl's ``:ulp`` mode does. Round-to-nearest errs by at most half an ulp, so
+any float strictly beyond the rounded bound encloses the exact bound.
+:func:`_up` computes ``x + (phi |x| + eta)`` with ``phi = 2^-53 + 2^-105``,
+``eta = 2^-1074`` (Rump et al. 2009). The added amount is always more than
+half an ulp of x (``RN(phi |x|) >= 2^-53 |x| (1 + 2^-52) > ulp(x)/2`` for
+normal x, and ``>= eta > ulp(x)/2`` for subnormal x), so the sum rounds to
+succ(x) or succ(succ(x)): strictly above x, at most two ulps wide. Infinities
+are handled apart (``_dn(+inf)`` is the largest float). No FMA may contract
+the two operations; fastmath is off (:mod:`certify._jit`). The rejected
+alternatives: libm ``nextafter`` (exactly one ulp, but a library call, six
+times slower, and it dominated the cost of every interval product); TwoSum /
+TwoProd error-free transforms, which need an FMA that Numba does not expose
+portably. The FPU rounding mode is never touched (Numba cannot set it, and a
+changed mode would leak into NumPy). Results that are exact by construction (a product with a zero
 factor, the clamps 0 and +-1 of sqrt, sin and cos) are not widened.
 
 sin and cos
@@ -45,16 +52,38 @@ _TRIG_BIG = 2.0 ** 40
 
 
 # --- the rounding primitive ------------------------------------------------
+#: phi = u (1 + 2u) with u = 2**-53, and eta = 2**-1074, the smallest subnormal
+_PHI = 2.0 ** -53 + 2.0 ** -105
+_ETA = 5e-324
+_BIG = 1.7976931348623157e308
+
+
+@jit
+def _step(x):
+    # d = RN(RN(phi |x|) + eta) > ulp(x) / 2 for every finite x (module notes)
+    return abs(x) * _PHI + _ETA
+
+
 @jit
 def _dn(x):
-    """The float just below ``x`` (``-inf`` stays ``-inf``)."""
-    return np.nextafter(x, -np.inf)
+    """A float below ``x``: at most two floats down (``-inf`` stays ``-inf``).
+
+    ``x - (phi |x| + eta)`` in round-to-nearest (Rump, Zimmermann, Boldo and
+    Melquiond, BIT 49, 2009): the subtracted amount exceeds half an ulp of x,
+    so the result is pred(x) or pred(pred(x)), never x. Six times faster than
+    libm's ``nextafter``, which is what made interval products slow.
+    """
+    if math.isinf(x):
+        return x if x < 0.0 else _BIG
+    return x - _step(x)
 
 
 @jit
 def _up(x):
-    """The float just above ``x`` (``+inf`` stays ``+inf``)."""
-    return np.nextafter(x, np.inf)
+    """A float above ``x``: at most two floats up (``+inf`` stays ``+inf``)."""
+    if math.isinf(x):
+        return x if x > 0.0 else -_BIG
+    return x + _step(x)
 
 
 @jit
@@ -102,14 +131,35 @@ def _mul_up(x, y):
 
 @jit
 def mul(a, b):
-    """``a * b``, outward rounded (min / max of the four end products)."""
+    """``a * b``, outward rounded.
+
+    The classical case split on the signs of the ends: two rounded products
+    where the signs are known, four only when both intervals hold 0 inside
+    (the rejected alternative, min / max of all four products, costs eight
+    roundings every time). Zero ends multiply to exact zeros, so
+    ``[0, 0] * [-inf, inf] = [0, 0]`` as IEEE 1788 requires.
+    """
     if math.isnan(a[0]) or math.isnan(b[0]):
         return EMPTY
-    lo = min(min(_mul_dn(a[0], b[0]), _mul_dn(a[0], b[1])),
-             min(_mul_dn(a[1], b[0]), _mul_dn(a[1], b[1])))
-    hi = max(max(_mul_up(a[0], b[0]), _mul_up(a[0], b[1])),
-             max(_mul_up(a[1], b[0]), _mul_up(a[1], b[1])))
-    return (lo, hi)
+    a1, a2 = a
+    b1, b2 = b
+    if a1 >= 0.0:
+        if b1 >= 0.0:
+            return (_mul_dn(a1, b1), _mul_up(a2, b2))
+        if b2 <= 0.0:
+            return (_mul_dn(a2, b1), _mul_up(a1, b2))
+        return (_mul_dn(a2, b1), _mul_up(a2, b2))
+    if a2 <= 0.0:
+        if b1 >= 0.0:
+            return (_mul_dn(a1, b2), _mul_up(a2, b1))
+        if b2 <= 0.0:
+            return (_mul_dn(a2, b2), _mul_up(a1, b1))
+        return (_mul_dn(a1, b2), _mul_up(a1, b1))
+    if b1 >= 0.0:
+        return (_mul_dn(a1, b2), _mul_up(a2, b2))
+    if b2 <= 0.0:
+        return (_mul_dn(a2, b1), _mul_up(a1, b1))
+    return (min(_mul_dn(a1, b2), _mul_dn(a2, b1)), max(_mul_up(a1, b1), _mul_up(a2, b2)))
 
 
 @jit
@@ -318,12 +368,41 @@ def sign(a):
 # --- polynomials given as arrays -------------------------------------------
 @jit
 def power_table(vlo, vhi, dmax, plo, phi):
-    """Enclosures of ``v_j ** e`` for every variable and ``e <= dmax``."""
+    """Enclosures of ``v_j ** e`` for every variable and ``e <= dmax``.
+
+    The same bounds as :func:`pown` for each ``e`` (even powers tight), built
+    incrementally: the rounded powers of ``|lo|`` and ``|hi|`` are one
+    rounded product apart from one exponent to the next, so a table costs
+    O(dmax) products instead of O(dmax^2).
+    """
     for j in range(vlo.shape[0]):
-        for e in range(dmax + 1):
-            p = pown((vlo[j], vhi[j]), e)
-            plo[j, e] = p[0]
-            phi[j, e] = p[1]
+        lo, hi = vlo[j], vhi[j]
+        plo[j, 0] = 1.0
+        phi[j, 0] = 1.0
+        if math.isnan(lo):
+            for e in range(1, dmax + 1):
+                plo[j, e] = math.nan
+                phi[j, e] = math.nan
+            continue
+        al, ah = abs(lo), abs(hi)
+        ldn, lup, hdn, hup = al, al, ah, ah      # |lo|^e and |hi|^e, down and up
+        for e in range(1, dmax + 1):
+            if e > 1:
+                ldn = max(_mul_dn(ldn, al), 0.0)
+                lup = _mul_up(lup, al)
+                hdn = max(_mul_dn(hdn, ah), 0.0)
+                hup = _mul_up(hup, ah)
+            if lo >= 0.0:
+                plo[j, e], phi[j, e] = ldn, hup
+            elif hi <= 0.0:
+                if e % 2 == 0:
+                    plo[j, e], phi[j, e] = hdn, lup
+                else:
+                    plo[j, e], phi[j, e] = -lup, -hdn
+            elif e % 2 == 0:
+                plo[j, e], phi[j, e] = 0.0, max(lup, hup)
+            else:
+                plo[j, e], phi[j, e] = -lup, hup
 
 
 @jit

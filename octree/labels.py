@@ -45,7 +45,7 @@ from numba import prange
 from certify._jit import jit, pjit
 from certify.boxes import jt_signs, ws_signs
 
-from .model import _jt_fields, _ws_fields
+from .model import _jt_fields, _jt_fields_count, _ws_fields, _ws_fields_count
 
 WORKSPACE, JOINT = 0, 1
 
@@ -61,25 +61,34 @@ JOINT_FIELDS = ("mode", "dkp", "dkp_pos", "dkp_neg")
 
 
 @jit
-def _ws_code(x, y, phi, g):
-    r, sp, n, inside = _ws_fields(x, y, phi, g)
+def _ws_code(fields):
+    r, sp, n, inside = fields
     if r == 0:
         return 0
     return 1 | ((1 if sp > 0 else 0) << 1) | (n << 2) | (inside << 5)
 
 
 @jit
-def _jt_code(rho1, a2, a3, g):
-    s2, s3, n, pos, neg = _jt_fields(rho1, a2, a3, g)
+def _jt_code(fields):
+    s2, s3, n, pos, neg = fields
     return ((1 if s2 > 0 else 0) | ((1 if s3 > 0 else 0) << 1) | (n << 2)
             | (pos << 5) | (neg << 8))
 
 
 @jit
 def _point_code(space, p, g):
+    """Label code of a point, from DKP root counts (what the maps use)."""
     if space == WORKSPACE:
-        return _ws_code(p[0], p[1], p[2], g)
-    return _jt_code(p[0], p[1], p[2], g)
+        return _ws_code(_ws_fields_count(p[0], p[1], p[2], g))
+    return _jt_code(_jt_fields_count(p[0], p[1], p[2], g))
+
+
+@jit
+def _point_code_ref(space, p, g):
+    """Label code of a point, every DKP root solved and its det A sign taken."""
+    if space == WORKSPACE:
+        return _ws_code(_ws_fields(p[0], p[1], p[2], g))
+    return _jt_code(_jt_fields(p[0], p[1], p[2], g))
 
 
 def decode(space: int, code) -> dict:
@@ -226,21 +235,27 @@ def _sample(coords, level, lo, hi, axes, fixed, space, g, seen):
 
 
 @pjit
-def _codes_batch(space, P, g, out):
+def _codes_batch(space, P, g, reference, out):
     for i in prange(P.shape[0]):
-        out[i] = _point_code(space, P[i], g)
+        if reference:
+            out[i] = _point_code_ref(space, P[i], g)
+        else:
+            out[i] = _point_code(space, P[i], g)
 
 
-def point_labels(space, P, /, *, geom=None) -> np.ndarray:
+def point_labels(space, P, /, *, geom=None, reference=False) -> np.ndarray:
     """Label codes of points (N, 3) of a space ("workspace" or "joint").
 
     This is the brute-force reference of the maps: a label per point, no
-    boxes. Decode with :func:`fields` or :func:`decode`.
+    boxes. Decode with :func:`fields` or :func:`decode`. With
+    ``reference=True`` every DKP solution is computed and the numbers of
+    solutions in each aspect are counted from their det A signs, instead of
+    taken as half the root count (the theorem the maps rely on).
     """
     from .geometry import Geometry
     from .model import _points
     sp = {"workspace": WORKSPACE, "joint": JOINT}.get(space, space)
     P = _points(P, "P")
     out = np.empty(P.shape[0], dtype=np.int16)
-    _codes_batch(sp, P, (geom or Geometry()).as_array(), out)
+    _codes_batch(sp, P, (geom or Geometry()).as_array(), bool(reference), out)
     return out

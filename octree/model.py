@@ -261,6 +261,32 @@ def _ws_fields(x, y, phi, g):
 
 
 @jit
+def _ws_fields_count(x, y, phi, g):
+    """:func:`_ws_fields` from the root count alone (no root is computed).
+
+    ``dkp_in_aspect = dkp / 2`` is a theorem here: det A = -f'(phi) at every
+    DKP solution (``udom verify-paper`` checks the identity exactly), and the
+    simple roots of f alternate in the sign of f'. The maps use this form;
+    :func:`_ws_fields` solves for the roots and is the reference.
+    """
+    if not _reachable(x, y, phi, g):
+        return 0, 0, 0, 0
+    sp = 1 if _det_a(x, y, phi, g) > 0.0 else -1
+    rho1, a2, a3 = _ik(x, y, phi, g, 1, 1)
+    n = _dkp_count(_dkp_trig(rho1, a2, a3, g))
+    return 1, sp, n, n // 2
+
+
+@jit
+def _jt_fields_count(rho1, a2, a3, g):
+    """:func:`_jt_fields` from the root count alone (see :func:`_ws_fields_count`)."""
+    s2 = 1 if math.cos(a2) > 0.0 else -1
+    s3 = 1 if math.sin(a3) > 0.0 else -1
+    n = _dkp_count(_dkp_trig(rho1, a2, a3, g))
+    return s2, s3, n, n // 2, n // 2
+
+
+@jit
 def _jt_fields(rho1, a2, a3, g):
     """(s2, s3, dkp, dkp_pos, dkp_neg) of a joint point."""
     s2 = 1 if math.cos(a2) > 0.0 else -1

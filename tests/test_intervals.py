@@ -178,3 +178,24 @@ def test_no_fastmath_in_certify():
                     pytest.fail(f"fastmath= in {path}")
                 if isinstance(node, ast.Constant) and node.value == "fastmath":
                     pytest.fail(f"'fastmath' option in {path}")
+
+
+def test_rounding_primitive_is_strict_and_at_most_two_ulps(rng):
+    """_up(x) > x and _dn(x) < x for every finite x, within two floats (Rump et al. 2009)."""
+    bits = rng.integers(0, 2 ** 63, 200_000, dtype=np.int64).astype(np.uint64)
+    bits |= rng.integers(0, 2, bits.size).astype(np.uint64) << np.uint64(63)
+    xs = bits.view(np.float64)
+    xs = np.concatenate([xs[np.isfinite(xs)], SPECIAL, [2.0 ** k for k in range(-1074, 1024, 7)],
+                         [-(2.0 ** k) for k in range(-1074, 1024, 7)],
+                         np.nextafter(2.0 ** np.arange(-1022, 1023, 5.0), 0)])
+    with np.errstate(over="ignore"):
+        up2 = np.nextafter(np.nextafter(xs, np.inf), np.inf)
+        dn2 = np.nextafter(np.nextafter(xs, -np.inf), -np.inf)
+    for x, u2, d2 in zip(xs, up2, dn2):
+        up, dn = ia._up(x), ia._dn(x)
+        assert up > x and dn < x
+        assert up <= u2 and dn >= d2
+    big = 1.7976931348623157e308
+    assert ia._up(math.inf) == math.inf and ia._dn(-math.inf) == -math.inf
+    assert ia._dn(math.inf) == big and ia._up(-math.inf) == -big
+    assert math.isnan(ia._up(math.nan)) and math.isnan(ia._dn(math.nan))

@@ -129,12 +129,16 @@ def test_dkp_count_is_the_same_in_all_four_modes(rng, geom):
 def test_det_a_signs_alternate_among_dkp_solutions(rng, paper):
     # f'(phi) = -2 S_P at a solution, so half the solutions have each sign
     X = random_poses(rng, 3000, paper)
-    f = fields(0, point_labels("workspace", X))
+    f = fields(0, point_labels("workspace", X, reference=True))
     assert f["reachable"].all()
     assert np.array_equal(f["dkp_in_aspect"] * 2, f["dkp"])
+    # the maps' count-only labels agree with the reference that solves for the roots
+    assert np.array_equal(point_labels("workspace", X), point_labels("workspace", X,
+                                                                   reference=True))
     q = np.column_stack([rng.uniform(0, paper.rho_max, 3000),
                          rng.uniform(-np.pi, np.pi, 3000), rng.uniform(-np.pi, np.pi, 3000)])
-    fj = fields(1, point_labels("joint", q))
+    fj = fields(1, point_labels("joint", q, reference=True))
+    assert np.array_equal(point_labels("joint", q), point_labels("joint", q, reference=True))
     assert np.array_equal(fj["dkp_pos"], fj["dkp_neg"])
     assert np.array_equal(fj["dkp_pos"] + fj["dkp_neg"], fj["dkp"])
 
