@@ -60,15 +60,36 @@ def form_sign(bank_e, bank_lo, bank_hi, offs, f, tbl_box, tbl_mid, d1, d2, d3,
     return ia.sign(ia.intersect(nat, mv))
 
 
+#: boxes handled per block of a parallel loop; each block allocates its
+#: scratch arrays once (an allocation per box cost more than the box test)
+BLOCK = 256
+
+
+@jit
+def scratch(nv, dmax):
+    """Work arrays of one box test: (vlo, vhi, mlo, mhi, power tables of box and midpoint)."""
+    return (np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv),
+            (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1))),
+            (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1))))
+
+
+@jit
+def fill_tables(sc, dmax):
+    """Power tables of the box ``sc[0:2]`` and of its midpoint enclosure ``sc[2:4]``."""
+    ia.power_table(sc[0], sc[1], dmax, sc[4][0], sc[4][1])
+    ia.power_table(sc[2], sc[3], dmax, sc[5][0], sc[5][1])
+    return sc[4], sc[5]
+
+
 @jit
 def tables(vlo, vhi, mlo, mhi, dmax):
-    """Power tables of a box ``[vlo, vhi]`` and of its midpoint enclosure."""
-    nv = vlo.shape[0]
-    tb = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
-    tm = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
-    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
-    ia.power_table(mlo, mhi, dmax, tm[0], tm[1])
-    return tb, tm
+    """Power tables of a box ``[vlo, vhi]`` and of its midpoint enclosure (allocating)."""
+    sc = scratch(vlo.shape[0], dmax)
+    sc[0][:] = vlo
+    sc[1][:] = vhi
+    sc[2][:] = mlo
+    sc[3][:] = mhi
+    return fill_tables(sc, dmax)
 
 
 @jit
@@ -80,11 +101,12 @@ def _delta(V, m):
 
 
 @jit
-def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
+def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
     """(reach, sp, sc) three-valued signs over a workspace box (module notes).
 
-    ``mid`` is a point of the box (its centre). ``sp`` and ``sc`` are computed
-    only where ``reach = +1`` (0 otherwise); ``sc`` only where ``sp != 0``.
+    ``mid`` is a point of the box (its centre); ``sc`` is a :func:`scratch`
+    of 4 variables. ``sp`` and ``sc`` are computed only where ``reach = +1``
+    (0 otherwise); the sign of S_C only where ``sp != 0``.
     """
     l2, l3, b = g[0], g[1], g[3]
     X = (blo[0], bhi[0])
@@ -101,11 +123,12 @@ def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
         return 0, 0, 0
     Cm = ia.cos((mid[2], mid[2]))
     Sm = ia.sin((mid[2], mid[2]))
-    vlo = np.array([X[0], Y[0], C[0], S[0]])
-    vhi = np.array([X[1], Y[1], C[1], S[1]])
-    mlo = np.array([mid[0], mid[1], Cm[0], Sm[0]])
-    mhi = np.array([mid[0], mid[1], Cm[1], Sm[1]])
-    tb, tm = tables(vlo, vhi, mlo, mhi, dmax)
+    vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
+    vlo[0], vlo[1], vlo[2], vlo[3] = X[0], Y[0], C[0], S[0]
+    vhi[0], vhi[1], vhi[2], vhi[3] = X[1], Y[1], C[1], S[1]
+    mlo[0], mlo[1], mlo[2], mlo[3] = mid[0], mid[1], Cm[0], Sm[0]
+    mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
+    tb, tm = fill_tables(sc, dmax)
     d1 = _delta(X, mid[0])
     d2 = _delta(Y, mid[1])
     d3 = _delta(P, mid[2])
@@ -113,13 +136,16 @@ def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
     sp = form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, one, one, one)
     if sp == 0:
         return 1, 0, 0
-    sc = form_sign(be, blo_c, bhi_c, offs, 1, tb, tm, d1, d2, d3, one, one, one)
-    return 1, sp, sc
+    scs = form_sign(be, blo_c, bhi_c, offs, 1, tb, tm, d1, d2, d3, one, one, one)
+    return 1, sp, scs
 
 
 @jit
-def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
-    """(sign cos alpha2, sign sin alpha3, sign of eq. 11) over a joint box."""
+def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
+    """(sign cos alpha2, sign sin alpha3, sign of eq. 11) over a joint box.
+
+    ``sc`` is a :func:`scratch` of 3 variables.
+    """
     R = (blo[0], bhi[0])
     A2 = (blo[1], bhi[1])
     A3 = (blo[2], bhi[2])
@@ -129,11 +155,12 @@ def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
     K = ia.scale(g[1], ia.cos(A3))
     Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
     Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
-    vlo = np.array([R[0], Y[0], K[0]])
-    vhi = np.array([R[1], Y[1], K[1]])
-    mlo = np.array([mid[0], Ym[0], Km[0]])
-    mhi = np.array([mid[0], Ym[1], Km[1]])
-    tb, tm = tables(vlo, vhi, mlo, mhi, dmax)
+    vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
+    vlo[0], vlo[1], vlo[2] = R[0], Y[0], K[0]
+    vhi[0], vhi[1], vhi[2] = R[1], Y[1], K[1]
+    mlo[0], mlo[1], mlo[2] = mid[0], Ym[0], Km[0]
+    mhi[0], mhi[1], mhi[2] = mid[0], Ym[1], Km[1]
+    tb, tm = fill_tables(sc, dmax)
     d1 = _delta(R, mid[0])
     d2 = _delta(A2, mid[1])
     d3 = _delta(A3, mid[2])

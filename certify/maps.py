@@ -46,7 +46,7 @@ from scipy.sparse.csgraph import connected_components
 from . import exact
 from . import intervals as ia
 from ._jit import jit, pjit
-from .boxes import jt_signs, ws_signs
+from .boxes import BLOCK, jt_signs, scratch, ws_signs
 
 CERTIFIED, UNDECIDED, CONTRADICTED, STRADDLE = 1, 0, -1, 2
 STATUS_NAMES = {CERTIFIED: "certified", UNDECIDED: "undecided",
@@ -79,25 +79,28 @@ def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
 
 
 @jit
-def _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax):
+def _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work):
     if space == WORKSPACE:
-        return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax)
-    return jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax)
+        return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+    return jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
 
 
 @pjit
 def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
                 dmax, out):
     """Three proved signs of every leaf box (see :mod:`certify.boxes`)."""
-    for i in prange(coords.shape[0]):
+    n = coords.shape[0]
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
-        _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-        s = _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax)
-        out[i, 0] = s[0]
-        out[i, 1] = s[1]
-        out[i, 2] = s[2]
+        work = scratch(4 if space == WORKSPACE else 3, dmax)
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
+            s = _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+            out[i, 0] = s[0]
+            out[i, 1] = s[1]
+            out[i, 2] = s[2]
 
 
 @pjit
@@ -115,6 +118,7 @@ def _point_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, 
         mid = np.empty(3)
         plo = np.empty(3)
         phi = np.empty(3)
+        work = scratch(4 if space == WORKSPACE else 3, dmax)
         _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
         for corner in range(2 ** n + 1):
             for j in range(3):
@@ -130,7 +134,7 @@ def _point_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, 
                     v = blo[ax]
                 plo[ax] = v
                 phi[ax] = v
-            s = _signs(space, plo, phi, plo, g, be, bl, bh, offs, dmax)
+            s = _signs(space, plo, phi, plo, g, be, bl, bh, offs, dmax, work)
             out[i, corner, 0] = s[0]
             out[i, corner, 1] = s[1]
             out[i, corner, 2] = s[2]

@@ -43,7 +43,7 @@ import numpy as np
 from numba import prange
 
 from certify._jit import jit, pjit
-from certify.boxes import jt_signs, ws_signs
+from certify.boxes import BLOCK, jt_signs, scratch, ws_signs
 
 from .model import _jt_fields, _jt_fields_count, _ws_fields, _ws_fields_count
 
@@ -143,8 +143,8 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 
 @jit
-def _ws_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
-    reach, sp, sc = ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax)
+def _ws_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work):
+    reach, sp, sc = ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work)
     if reach == -1:
         return W_FULL
     if reach == 0:
@@ -157,8 +157,8 @@ def _ws_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
 
 
 @jit
-def _jt_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax):
-    s2, s3, disc = jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax)
+def _jt_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work):
+    s2, s3, disc = jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work)
     proven = J_MODE if (s2 != 0 and s3 != 0) else 0
     if disc != 0:
         proven |= J_DKP
@@ -174,15 +174,18 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, of
     workspace, of the joint discriminant for the joint space
     (:func:`octree.algebra.kernel_polynomials`).
     """
-    for i in prange(coords.shape[0]):
+    n = coords.shape[0]
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
-        _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-        if space == WORKSPACE:
-            proven[i] = _ws_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax)
-        else:
-            proven[i] = _jt_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax)
+        work = scratch(4 if space == WORKSPACE else 3, dmax)
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
+            if space == WORKSPACE:
+                proven[i] = _ws_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
+            else:
+                proven[i] = _jt_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
 
 
 @pjit
