@@ -56,9 +56,10 @@ def machine() -> dict:
             "numba": numba.__version__, "platform": platform.platform()}
 
 
-def timed(fn, repeat):
+def timed(fn, repeat, warmup=True):
     """(median seconds, list of seconds, last result) after one warm-up call."""
-    fn()
+    if warmup:
+        fn()
     ts, out = [], None
     for _ in range(repeat):
         t = time.perf_counter()
@@ -288,8 +289,10 @@ def run(args):
         rows = []
         for space in ("workspace", "joint"):
             for d in range(5, 7 if args.quick else 10):
-                r = rep if d <= 8 else max(1, min(rep, 2))
-                med, ts, m = timed(lambda: build_map(space, None, depth=d), r)
+                # depth 8 and 9 take 3-45 s a run: fewer runs, and the kernels are
+                # compiled by then (no warm-up run)
+                r = rep if d <= 7 else (2 if d == 8 else 1)
+                med, ts, m = timed(lambda: build_map(space, None, depth=d), r, warmup=d <= 7)
                 rows.append({"space": space, "depth": d, "median_s": med, "runs": r,
                              "leaves": m.n_leaves, "boundary": int(m.boundary.sum())})
                 del m

@@ -33,22 +33,24 @@ from ._jit import jit
 
 
 @jit
-def form_sign(bank_e, bank_lo, bank_hi, offs, f, tbl_box, tbl_mid, d1, d2, d3,
-              f1, f2, f3):
-    """Sign of polynomial form ``f`` of a bank over a box: +1, -1 or 0.
+def _natural(bank_e, bank_lo, bank_hi, offs, f, tbl_box):
+    """Natural enclosure of the value row of form ``f`` over the box."""
+    k = 4 * f
+    return ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
+                                 tbl_box[0], tbl_box[1])
 
-    ``tbl_box`` / ``tbl_mid`` are power tables of the box and of its midpoint
-    (:func:`tables`); ``d1..d3`` are the box minus its midpoint along the three
-    coordinates ((0, 0) for a thin coordinate), ``f1..f3`` the chain-rule
-    factors of the three derivative rows (1 where the variable is the
-    coordinate itself).
+
+@jit
+def _mean_value_sign(bank_e, bank_lo, bank_hi, offs, f, nat, tbl_box, tbl_mid, d1, d2, d3,
+                     f1, f2, f3):
+    """Sign of ``nat`` intersected with the mean-value form of form ``f``.
+
+    ``P(mid) + sum_i dP/dv_i(box) f_i (v_i - mid_i)``: ``tbl_mid`` is the power
+    table of the midpoint, ``d1..d3`` the box minus its midpoint along the
+    three coordinates ((0, 0) for a thin one), ``f1..f3`` the chain-rule
+    factors of the derivative rows (1 where the variable is the coordinate).
     """
     k = 4 * f
-    nat = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
-                                tbl_box[0], tbl_box[1])
-    sg = ia.sign(nat)
-    if sg != 0:
-        return sg
     mv = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
                                tbl_mid[0], tbl_mid[1])
     for j, dj, fj in ((1, d1, f1), (2, d2, f2), (3, d3, f3)):
@@ -121,23 +123,43 @@ def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
         return -1, 0, 0
     if not inside:
         return 0, 0, 0
-    Cm = ia.cos((mid[2], mid[2]))
-    Sm = ia.sin((mid[2], mid[2]))
-    vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
+    vlo, vhi = sc[0], sc[1]
     vlo[0], vlo[1], vlo[2], vlo[3] = X[0], Y[0], C[0], S[0]
     vhi[0], vhi[1], vhi[2], vhi[3] = X[1], Y[1], C[1], S[1]
-    mlo[0], mlo[1], mlo[2], mlo[3] = mid[0], mid[1], Cm[0], Sm[0]
-    mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
-    tb, tm = fill_tables(sc, dmax)
+    ia.power_table(vlo, vhi, dmax, sc[4][0], sc[4][1])
     d1 = _delta(X, mid[0])
     d2 = _delta(Y, mid[1])
     d3 = _delta(P, mid[2])
-    one = (1.0, 1.0)
-    sp = form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, one, one, one)
+    sp, ready = _ws_sign(0, be, blo_c, bhi_c, offs, dmax, sc, mid, False, d1, d2, d3)
     if sp == 0:
-        return 1, 0, 0
-    scs = form_sign(be, blo_c, bhi_c, offs, 1, tb, tm, d1, d2, d3, one, one, one)
+        return 1, 0, 0   # S_C is tried only where S_P is decided
+    scs, ready = _ws_sign(1, be, blo_c, bhi_c, offs, dmax, sc, mid, ready, d1, d2, d3)
     return 1, sp, scs
+
+
+@jit
+def _ws_sign(f, be, blo_c, bhi_c, offs, dmax, sc, mid, ready, d1, d2, d3):
+    """Sign of workspace form ``f``: natural first, then the mean-value form.
+
+    The midpoint's power table is built only when a natural enclosure
+    straddles 0 (most boxes are decided without it); ``ready`` says it is
+    built. Returns (sign, ready).
+    """
+    tb = sc[4]
+    nat = _natural(be, blo_c, bhi_c, offs, f, tb)
+    sg = ia.sign(nat)
+    if sg != 0:
+        return sg, ready
+    if not ready:
+        mlo, mhi = sc[2], sc[3]
+        Cm = ia.cos((mid[2], mid[2]))
+        Sm = ia.sin((mid[2], mid[2]))
+        mlo[0], mlo[1], mlo[2], mlo[3] = mid[0], mid[1], Cm[0], Sm[0]
+        mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
+        ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
+    one = (1.0, 1.0)
+    return _mean_value_sign(be, blo_c, bhi_c, offs, f, nat, tb, sc[5], d1, d2, d3,
+                            one, one, one), True
 
 
 @jit
@@ -153,19 +175,25 @@ def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
     S3 = ia.sin(A3)
     Y = ia.scale(g[0], ia.sin(A2))
     K = ia.scale(g[1], ia.cos(A3))
-    Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
-    Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
     vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
     vlo[0], vlo[1], vlo[2] = R[0], Y[0], K[0]
     vhi[0], vhi[1], vhi[2] = R[1], Y[1], K[1]
-    mlo[0], mlo[1], mlo[2] = mid[0], Ym[0], Km[0]
-    mhi[0], mhi[1], mhi[2] = mid[0], Ym[1], Km[1]
-    tb, tm = fill_tables(sc, dmax)
-    d1 = _delta(R, mid[0])
-    d2 = _delta(A2, mid[1])
-    d3 = _delta(A3, mid[2])
-    # chain rule: dy/dalpha2 = l2 cos alpha2, dK/dalpha3 = -l3 sin alpha3
-    f2 = ia.scale(g[0], C2)
-    f3 = ia.scale(-g[1], S3)
-    disc = form_sign(be, blo_c, bhi_c, offs, 0, tb, tm, d1, d2, d3, (1.0, 1.0), f2, f3)
+    tb = sc[4]
+    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
+    nat = _natural(be, blo_c, bhi_c, offs, 0, tb)
+    disc = ia.sign(nat)
+    if disc == 0:
+        Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
+        Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
+        mlo[0], mlo[1], mlo[2] = mid[0], Ym[0], Km[0]
+        mhi[0], mhi[1], mhi[2] = mid[0], Ym[1], Km[1]
+        ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
+        d1 = _delta(R, mid[0])
+        d2 = _delta(A2, mid[1])
+        d3 = _delta(A3, mid[2])
+        # chain rule: dy/dalpha2 = l2 cos alpha2, dK/dalpha3 = -l3 sin alpha3
+        f2 = ia.scale(g[0], C2)
+        f3 = ia.scale(-g[1], S3)
+        disc = _mean_value_sign(be, blo_c, bhi_c, offs, 0, nat, tb, sc[5], d1, d2, d3,
+                                (1.0, 1.0), f2, f3)
     return ia.sign(C2), ia.sign(S3), disc
