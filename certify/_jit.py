@@ -13,7 +13,7 @@ build step in ``pip install``). Numba invalidates a cached kernel when its own
 source file changes, not when a kernel it calls in another file does: a cached
 ``certify.boxes`` kernel would go on running an old ``certify.intervals``.
 So the cache lives in a folder named by a hash of every source file of the
-two packages (``~/.cache/udom/numba-<hash>``, or under ``UDOM_CACHE_DIR``):
+two packages that holds kernels (``~/.cache/udom/numba-<hash>``, or under ``UDOM_CACHE_DIR``):
 any change of any kernel starts a fresh cache. ``NUMBA_CACHE_DIR``, when set,
 is left alone.
 """
@@ -29,8 +29,11 @@ def _cache_dir() -> str:
     h = hashlib.sha256(numba.__version__.encode())
     for pkg in ("certify", "octree"):
         for f in sorted((root / pkg).glob("*.py")):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
+            text = f.read_bytes()
+            # only modules that hold kernels: editing the CLI keeps the cache
+            if b"@jit" in text or b"@pjit" in text or f.name == "_jit.py":
+                h.update(f.name.encode())
+                h.update(text)
     base = os.environ.get("UDOM_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
         "udom")

@@ -366,6 +366,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("udom: interrupted; no file was left half-written\n")
         return 130
+    except BrokenPipeError:
+        # the reader (e.g. `| head`) went away: stop quietly, as Unix tools do
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
