@@ -184,8 +184,8 @@ def fixed_enclosure(region):
 
 
 def _bank(m):
-    from octree.algebra import kernel_polynomials
-    return kernel_polynomials(m.geom)[m.region.space]
+    from octree.algebra import slice_bank
+    return slice_bank(m.region.space, m.region.slice_text, m.geom)
 
 
 def _kernel_args(m, levels=None, coords=None, widen=False):

@@ -337,3 +337,68 @@ def kernel_polynomials(geom: Geometry):
     jd, _ = joint_discriminant(geom)
     return (PolyBank.from_flint(workspace_form(wp.sp) + workspace_form(wp.sc), TRIG_VARS),
             PolyBank.from_flint(joint_form(jd), JOINT_VARS))
+
+
+def _reduced_bank(polys, names, var, ball) -> PolyBank:
+    """A bank of ``polys`` with variable ``var`` replaced by the arb ``ball``.
+
+    Terms that differ only in the power of ``var`` merge; each coefficient
+    becomes an enclosure (outward floats of an arb ball) of
+    ``sum_k c_k ball**k`` for every value in the ball. The column of ``var``
+    stays, with exponent 0, so the kernels take the bank as it is.
+    """
+    from certify.intervals import _dn, _up
+    parts_e, parts_lo, parts_hi, parts_c, offsets = [], [], [], [], [0]
+    for p in polys:
+        acc = {}
+        for mon, cf in p.terms():
+            key = tuple(0 if j == var else int(e) for j, e in enumerate(mon))
+            term = (flint.arb(int(cf.p)) / int(cf.q)) * ball ** int(mon[var])
+            acc[key] = acc[key] + term if key in acc else term
+        for key, b in acc.items():
+            mid = float(b.mid())
+            parts_e.append(key)
+            parts_c.append(mid)
+            if b.rad() == 0 and flint.arb(mid) == b:
+                parts_lo.append(mid)
+                parts_hi.append(mid)
+            else:
+                parts_lo.append(_dn(float(b.lower())))
+                parts_hi.append(_up(float(b.upper())))
+        offsets.append(len(parts_e))
+    exps = np.array(parts_e, dtype=np.int64).reshape(len(parts_e), len(names))
+    return PolyBank(tuple(names), exps, np.array(parts_lo), np.array(parts_hi),
+                    np.array(parts_c), np.array(offsets, dtype=np.int64),
+                    int(exps.max()) if exps.size else 0)
+
+
+@lru_cache(maxsize=32)
+def slice_bank(space: int, slice_text: str | None, geom: Geometry) -> PolyBank:
+    """The bank the box test of a region uses (fast map and certifier alike).
+
+    For a workspace slice ``y = v`` and a joint slice ``alpha2 = v`` the fixed
+    ``y`` (``l2 sin alpha2`` in the joint space) is substituted into the
+    polynomials, over an arb enclosure of the slice's exact value
+    (:func:`certify.exact.slice_enclosure`): eq. (11) drops from 35 to 15
+    terms, S_C from 18 to 13, and the enclosures lose the dependency on
+    the powers of y. Any other region takes :func:`kernel_polynomials` as is.
+    """
+    from .spaces import ANGLES
+    full = kernel_polynomials(geom)[space]
+    if slice_text is None:
+        return full
+    name, expr = (t.strip() for t in slice_text.split("=", 1))
+    if (space, name) not in ((0, "y"), (1, "alpha2")):
+        return full
+    from certify.exact import slice_enclosure
+    lo, hi = slice_enclosure(expr, name in ANGLES)
+    ball = flint.arb(lo).union(flint.arb(hi))
+    if space == 1:
+        l2 = _q(geom.as_fractions()[0])
+        ball = (flint.arb(int(l2.p)) / int(l2.q)) * ball.sin()
+    wp = workspace_polynomials(geom)
+    if space == 0:
+        polys, names = workspace_form(wp.sp) + workspace_form(wp.sc), TRIG_VARS
+    else:
+        polys, names = joint_form(joint_discriminant(geom)[0]), JOINT_VARS
+    return _reduced_bank(polys, names, 1, ball)

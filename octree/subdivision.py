@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .algebra import kernel_polynomials
+from .algebra import slice_bank
 from .errors import InputError
 from .geometry import Geometry
 from .labels import FULL, WORKSPACE, _centre_codes, _classify, _sample
@@ -96,7 +96,7 @@ def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: in
     if min_depth is None:
         min_depth = min(4, depth)
     check_depth(n, depth, min_depth)
-    bank = kernel_polynomials(geom)[0 if region.space == WORKSPACE else 1]
+    bank = slice_bank(region.space, region.slice_text, geom)
     g = geom.as_array()
     full = FULL[region.space]
     offsets = np.array([[(c >> d) & 1 for d in range(n)] for c in range(2 ** n)],

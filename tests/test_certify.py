@@ -229,3 +229,33 @@ def test_bank_enclosures_hold_exact_values(lo, width, frac, joint):
         e_lo, e_hi = ia.poly_enclose(bank.exps[rows], bank.clo[rows], bank.chi[rows], vlo, vhi)
         v = exact_value(poly, pt)
         assert Fraction(e_lo) <= v <= Fraction(e_hi)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-4, 4), min_size=4, max_size=4),
+       st.lists(st.floats(0, 2), min_size=4, max_size=4),
+       st.lists(st.floats(0, 1), min_size=4, max_size=4), st.booleans())
+def test_slice_banks_enclose_the_exact_slice(lo, width, frac, joint):
+    """The banks with the slice's y substituted (y = 1/2 exactly in both paper slices:
+    3 sin(asin(1/6)) = 1/2) enclose the full polynomials' exact values."""
+    from certify import intervals as ia
+    from octree.algebra import joint_form, slice_bank, workspace_form
+    g = Geometry()
+    if joint:
+        polys = joint_form(joint_discriminant(g)[0])
+        bank = slice_bank(1, "alpha2=asin(1/6)", g)
+    else:
+        wp = workspace_polynomials(g)
+        polys = workspace_form(wp.sp) + workspace_form(wp.sc)
+        bank = slice_bank(0, "y=0.5", g)
+    nv = 3 if joint else 4
+    vlo = np.array(lo[:nv])
+    vhi = vlo + np.array(width[:nv])
+    vlo[1] = vhi[1] = 0.5
+    pt = [min(max(Fraction(float(a + f * (b - a))), Fraction(a)), Fraction(b))
+          for a, b, f in zip(vlo, vhi, frac)]
+    pt[1] = Fraction(1, 2)
+    for k, poly in enumerate(polys):
+        rows = slice(bank.offsets[k], bank.offsets[k + 1])
+        e_lo, e_hi = ia.poly_enclose(bank.exps[rows], bank.clo[rows], bank.chi[rows], vlo, vhi)
+        assert Fraction(e_lo) <= exact_value(poly, pt) <= Fraction(e_hi)
