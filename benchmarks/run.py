@@ -382,12 +382,14 @@ def startup():
         subprocess.run([sys.executable, "-m", "octree", "--help"], env=env,
                        capture_output=True, check=True)
         out["cli_help_s"] = time.perf_counter() - t
-        peak = subprocess.run(
-            [sys.executable, "-c", "import resource; from octree import build_map; "
-             "build_map('workspace', None, depth=7); "
-             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"],
-            env=env, capture_output=True, text=True, check=True)
-        out["peak_rss_3d_depth7_mib"] = int(peak.stdout.strip()) / 1024
+    # peak memory with the kernels already compiled (compiling takes more)
+    code = ("import resource; from octree import build_map; "
+            "build_map('workspace', None, depth=7); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    for _ in range(2):   # the first run may compile; the second is measured
+        peak = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True)
+    out["peak_rss_3d_depth7_mib"] = int(peak.stdout.strip()) / 1024
     return out
 
 
@@ -487,6 +489,13 @@ def main(argv=None):
     args = p.parse_args(argv)
     res = run(args)
     os.makedirs(args.out, exist_ok=True)
+    old = os.path.join(args.out, "results.json")
+    if args.only and os.path.exists(old):
+        # a partial run updates its sections of the saved results
+        with open(old) as fh:
+            saved = json.load(fh)
+        saved.update(res)
+        res = saved
     md = markdown(res)
     with open(os.path.join(args.out, "results.md"), "w") as fh:
         fh.write(md + "\n")
