@@ -79,15 +79,7 @@ def growth(depths, values):
 
 # --- baselines in plain NumPy -------------------------------------------------------
 def _np_poly(bank, k, V):
-    a, b = bank.offsets[4 * k], bank.offsets[4 * k + 1]
-    out = np.zeros_like(V[0])
-    for e, c in zip(bank.exps[a:b], bank.coef[a:b]):
-        t = np.full_like(out, c)
-        for v, p in zip(V, e):
-            if p:
-                t = t * v ** int(p)
-        out += t
-    return out
+    return bank.evaluate(4 * k, V)
 
 
 def dense_grid(depth, geom=None):

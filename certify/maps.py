@@ -444,7 +444,9 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
         the domain's width over ``2**(depth + levels)``).
     budget_s : float, optional
         Stop splitting when this many seconds have passed (checked between
-        levels); what was done is kept.
+        levels); what was done is kept. A Ctrl-C during the splitting also
+        keeps it (``extra["refine_interrupted"]``): the leaves as they stand
+        are certified and returned.
     quiet : bool
         No progress bar.
 
@@ -469,6 +471,7 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
     cur, origin = m, np.arange(m.n_leaves)
     signs = leaf_signs(m)
     bar = None
+    interrupted = False
     if not quiet:
         import sys
         if sys.stderr.isatty():
@@ -486,24 +489,30 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
             lev, coords, label, proven, seen, csigns = _split(cur, targets)
             keep = np.ones(cur.n_leaves, dtype=bool)
             keep[targets] = False
-            origin = np.concatenate([origin[keep], np.repeat(origin[targets], 2 ** n)])
-            signs = np.concatenate([signs[keep], csigns])
-            cur = replace(cur, depth=max(cur.depth, int(lev.max())),
+            new_origin = np.concatenate([origin[keep], np.repeat(origin[targets], 2 ** n)])
+            new_signs = np.concatenate([signs[keep], csigns])
+            new = replace(cur, depth=max(cur.depth, int(lev.max())),
                           level=np.concatenate([cur.level[keep], lev]),
                           coords=np.concatenate([cur.coords[keep], coords]),
                           label=np.concatenate([cur.label[keep], label]),
                           proven=np.concatenate([cur.proven[keep], proven]),
                           seen=np.concatenate([cur.seen[keep], seen]), status=None)
+            # one statement, so that a Ctrl-C leaves the three consistent
+            origin, signs, cur = new_origin, new_signs, new
             if bar is not None:
                 bar.set_postfix(leaves=cur.n_leaves)
                 bar.update(1)
+    except KeyboardInterrupt:
+        # keep what is done: the map as it stands is certified below and returned
+        interrupted = True
     finally:
         if bar is not None:
             bar.close()
     cert = certify_map(cur, signs=signs)
     cert.seconds = time.perf_counter() - t0
     out = replace(cur, status=cert.status,
-                  extra=dict(cur.extra, refined_from_depth=m.depth, refine_levels=levels))
+                  extra=dict(cur.extra, refined_from_depth=m.depth, refine_levels=levels,
+                             refine_interrupted=interrupted))
     return out, cert, origin
 
 

@@ -290,6 +290,19 @@ class PolyBank:
     offsets: np.ndarray
     dmax: int
 
+    def evaluate(self, k: int, values) -> np.ndarray:
+        """Float values of polynomial ``k`` on arrays of its variables (for pictures
+        and baselines, never for proofs)."""
+        a, b = self.offsets[k], self.offsets[k + 1]
+        out = np.zeros(np.broadcast(*values).shape)
+        for e, c in zip(self.exps[a:b], self.coef[a:b]):
+            t = np.full_like(out, c)
+            for v, p in zip(values, e):
+                if p:
+                    t = t * v ** int(p)
+            out += t
+        return out
+
     @classmethod
     def from_flint(cls, polys, names) -> "PolyBank":
         parts = [PolyArrays.from_flint(p, names) for p in polys]

@@ -106,6 +106,9 @@ def cmd_certify(args) -> int:
     if args.refine:
         out, cert, origin = refine(m, levels=args.levels, budget_s=args.budget,
                                    quiet=args.quiet)
+        if out.extra.get("refine_interrupted"):
+            sys.stderr.write("udom: interrupted; the leaves refined so far are certified"
+                             + (f" and saved to {args.output}\n" if args.output else "\n"))
     else:
         cert = certify_map(m)
         out, origin = m, None

@@ -25,16 +25,8 @@ PAPER_SLICE, JOINT_SLICE = "y=0.5", "alpha2=asin(1/6)"
 
 # --- helpers ---------------------------------------------------------------------
 def _poly(bank, k, V):
-    """Float value of polynomial ``k`` of a bank (its value row) on arrays ``V``."""
-    a, b = bank.offsets[4 * k], bank.offsets[4 * k + 1]
-    out = np.zeros_like(V[0], dtype=float)
-    for e, c in zip(bank.exps[a:b], bank.coef[a:b]):
-        t = np.full_like(out, c)
-        for v, p in zip(V, e):
-            if p:
-                t = t * v ** int(p)
-        out += t
-    return out
+    """Float value of form ``k`` of a bank (its value row) on arrays ``V``."""
+    return bank.evaluate(4 * k, V)
 
 
 def _ws_grid(geom, y, n=700):

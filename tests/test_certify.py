@@ -259,3 +259,23 @@ def test_slice_banks_enclose_the_exact_slice(lo, width, frac, joint):
         rows = slice(bank.offsets[k], bank.offsets[k + 1])
         e_lo, e_hi = ia.poly_enclose(bank.exps[rows], bank.clo[rows], bank.chi[rows], vlo, vhi)
         assert Fraction(e_lo) <= exact_value(poly, pt) <= Fraction(e_hi)
+
+
+def test_refine_interrupted_keeps_what_is_done(monkeypatch):
+    import certify.maps as cm
+    from octree import build_map
+    m = build_map("workspace", "y=0.5", depth=6)
+    calls = {"n": 0}
+    real = cm._split
+
+    def split_then_stop(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+    monkeypatch.setattr(cm, "_split", split_then_stop)
+    r, c, origin = refine(m, levels=3)
+    assert r.extra["refine_interrupted"] and r.depth == 7
+    assert origin.shape == (r.n_leaves,) and c.status.shape == (r.n_leaves,)
+    assert np.isclose(r.measures().sum(), m.measures().sum())
+    assert (c.status == CONTRADICTED).sum() == 0
