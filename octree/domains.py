@@ -375,3 +375,67 @@ def preimages_in(an: Analysis, domain_id: int, q, mode=(1, 1)) -> np.ndarray:
         other = np.sign(det_a(sols, geom=an.map.geom)) != aspect
         unknown[i] = int(((rid < 0) & ~other).sum())
     return inside, unknown
+
+
+def basic_components(an: Analysis, mode=(1, 1), depth: int = 9) -> list[dict]:
+    """The basic components (II.E) of a workspace slice's basic regions, in one mode.
+
+    The joint slice holding the images of the slice ``y = v`` in ``mode`` is
+    ``alpha2 = asin(v / l2)`` (``pi -`` that for ``cos alpha2 < 0``). Each
+    uniform leaf of a map of it with the mode's sign of ``sin alpha3`` is
+    labelled by the set of basic regions that hold its DKP solutions (the
+    solutions are located in the workspace map). The image of a basic region
+    is the union of the leaves whose set holds it: its measure, its number of
+    connected pieces, and the other basic regions whose images meet it (the
+    overlap relation seen from the joint side).
+
+    Returns one dict per basic region; an empty list for a 3D analysis.
+    """
+    import math
+    from .labels import fields
+    from .subdivision import build_map
+    m = an.map
+    if m.region.slice_name != "y":
+        return []
+    y = m.region.slice_value
+    a2 = math.asin(y / m.geom.l2)
+    if mode[0] < 0:
+        a2 = math.pi - a2
+    jm = build_map("joint", f"alpha2={a2!r}", geom=m.geom, depth=depth)
+    f = fields(1, np.maximum(jm.label, 0))
+    use = (jm.label >= 0) & (f["dkp"] > 0) & (f["s3"] == mode[1])
+    idx = np.flatnonzero(use)
+    q = jm.centres()
+    Q = np.tile(jm.region.fixed, (idx.size, 1))
+    Q[:, jm.region.axis_index] = q[idx]
+    count, poses = dkp(Q, geom=m.geom)
+    key = np.zeros(jm.n_leaves, dtype=np.int64)
+    flat = poses.reshape(-1, 3)
+    valid = np.isfinite(flat[:, 0])
+    reg = np.full(flat.shape[0], -1, dtype=np.int64)
+    if valid.any():
+        leaf = locate(m, flat[valid])
+        reg[valid] = np.where((leaf >= 0) & (m.label[leaf] >= 0), an.region_of_leaf[leaf], -1)
+    reg = reg.reshape(poses.shape[:2])
+    for j in range(4):
+        r = reg[:, j]
+        ok = r >= 0
+        key[idx[ok]] |= np.int64(1) << r[ok]
+    from .regions import components
+    meas = jm.measures()
+    out = []
+    graph = leaf_graph(jm)
+    for br in an.regions:
+        bit = np.int64(1) << br.id
+        has = (key & bit) != 0
+        _, comps = components(jm, np.where(has, 0, -1), lambda k: {}, graph)
+        others = sorted({int(o) for o in range(len(an.regions)) if o != br.id
+                         and np.any(has & ((key & (np.int64(1) << o)) != 0))
+                         and an.regions[o].aspect == br.aspect})
+        total = float(meas[has].sum())
+        # pieces cut off by unlocated solutions (in boundary leaves) are fragments
+        pieces = sum(1 for c in comps if c.measure >= FRAGMENT * total)
+        out.append({"basic_region": br.id, "mode": list(mode), "joint_slice": f"alpha2={a2!r}",
+                    "image_measure": total, "image_pieces": pieces,
+                    "images_meet": others})
+    return out

@@ -116,12 +116,16 @@ def analyze(slice_text: str | None = "y=0.5", *, depth: int | None = None,
             {key: d[key] for key in ("id", "aspect", "basic_regions", "measure",
                                      "separating_surfaces")} | {"joint_image": d["joint_images"][k]}
             for d in an.domains]})
+    from .domains import basic_components
+    components_by_mode = [] if three_d else [
+        basic_components(an, mode, depth=max(6, depth - 1)) for mode in MODES]
     out = {"slice": slice_text, "depth": depth, "geometry": geom.as_dict(),
            "leaves": m.n_leaves, "w_aspects": an.w_aspects,
            "basic_regions": [r.as_dict() for r in an.regions],
            "adjacency": [list(p) for p in an.adjacency],
            "overlaps": an.overlaps,
            "uniqueness_domains": per_mode, "cusps": cusps,
+           "basic_components": components_by_mode,
            "region_counts": counts, "notes": an.notes,
            "paper": paper_table(an, counts, ref_cusps, fig10, three_d) if paper_geom else [],
            "seconds": time.perf_counter() - t0}
@@ -142,6 +146,12 @@ def text(out: dict) -> str:
     for r in out["basic_regions"]:
         lines.append(f"{r['id']:>4} {r['aspect']:>+6d} {r['dkp']:>4} {r['dkp_in_aspect']:>6} "
                      f"{r['measure']:>10.4g}  {sorted(set(partners.get(r['id'], [])))}")
+    if out.get("basic_components"):
+        lines.append("basic components (images in the joint slice, mode (1, 1)):")
+        for c in out["basic_components"][0]:
+            lines.append(f"  B{c['basic_region']}: measure {c['image_measure']:.4g} in "
+                         f"{c['joint_slice']}, {c['image_pieces']} piece(s), meets the images "
+                         f"of {c['images_meet']}")
     doms = out["uniqueness_domains"][0]["domains"]
     lines.append(f"uniqueness domains (the same in all {len(out['uniqueness_domains'])} "
                  f"working modes): {len(doms)}")

@@ -114,3 +114,15 @@ def test_3d_uniqueness_domains_run():
         ids = set(d["basic_regions"])
         assert all((i, j) not in {(e["region"], e["partner"]) for e in an.overlaps}
                    for i in ids for j in ids)
+
+
+def test_basic_components_confirm_the_overlaps_from_the_joint_side(analysis):
+    from octree.domains import basic_components
+    for mode in ((1, 1), (1, -1)):
+        comps = basic_components(analysis, mode, depth=8)
+        assert len(comps) == len(analysis.regions)
+        for c in comps:
+            # the images that meet, read from a joint map, are the partners read
+            # from the workspace DKP
+            assert c["images_meet"] == analysis.partners[c["basic_region"]]
+            assert c["image_measure"] > 0 and c["image_pieces"] >= 1
