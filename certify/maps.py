@@ -103,24 +103,42 @@ def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, b
             out[i, 2] = s[2]
 
 
-@pjit
-def _point_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
-                 dmax, out):
-    """Proved signs at the centre and the 2^n corners of every leaf.
+@jit
+def _differ(space, a0, a1, a2, b0, b1, b2):
+    """Do two points' proved signs prove different labels?"""
+    if space == WORKSPACE:
+        if a0 != 0 and b0 != 0 and a0 != b0:
+            return True     # reachable against unreachable
+        if a0 == 1 and b0 == 1:
+            return ((a1 != 0 and b1 != 0 and a1 != b1)
+                    or (a2 != 0 and b2 != 0 and a2 != b2))
+        return False
+    return ((a0 != 0 and b0 != 0 and a0 != b0) or (a1 != 0 and b1 != 0 and a1 != b1)
+            or (a2 != 0 and b2 != 0 and a2 != b2))
 
-    A "point" keeps the slice coordinate's enclosure, so each is a thin box
-    holding the exact slice value.
+
+@pjit
+def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
+               dmax, out):
+    """``out[i]``: two points of leaf i (its centre and 2^n corners) carry labels
+    proved different. Points are tried in turn and the search stops at the
+    first such pair. A "point" keeps the slice coordinate's enclosure, so each
+    is a thin box holding the exact slice value.
     """
     n = axes.shape[0]
+    k = 2 ** n + 1
     for i in prange(coords.shape[0]):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
         plo = np.empty(3)
         phi = np.empty(3)
+        seen = np.empty((k, 3), dtype=np.int64)
         work = scratch(4 if space == WORKSPACE else 3, dmax)
         _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-        for corner in range(2 ** n + 1):
+        out[i] = False
+        for p in range(k):
+            corner = (p - 1) if p > 0 else 2 ** n     # the centre first
             for j in range(3):
                 plo[j] = blo[j]
                 phi[j] = bhi[j]
@@ -135,9 +153,17 @@ def _point_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, 
                 plo[ax] = v
                 phi[ax] = v
             s = _signs(space, plo, phi, plo, g, be, bl, bh, offs, dmax, work)
-            out[i, corner, 0] = s[0]
-            out[i, corner, 1] = s[1]
-            out[i, corner, 2] = s[2]
+            found = False
+            for q in range(p):
+                if _differ(space, s[0], s[1], s[2], seen[q, 0], seen[q, 1], seen[q, 2]):
+                    found = True
+                    break
+            if found:
+                out[i] = True
+                break
+            seen[p, 0] = s[0]
+            seen[p, 1] = s[1]
+            seen[p, 2] = s[2]
 
 
 # --- the certificate ---------------------------------------------------------------
@@ -316,23 +342,6 @@ def _contradictions(space, label, signs, count):
     return bad, sorted(reasons)
 
 
-def _straddle(space, pts):
-    """Boundary leaves with two points proved to carry different labels."""
-    a = pts[:, :, None, :]
-    b = pts[:, None, :, :]
-    if space == WORKSPACE:
-        r = (a[..., 0] != 0) & (b[..., 0] != 0) & (a[..., 0] != b[..., 0])
-        both_in = (a[..., 0] == 1) & (b[..., 0] == 1)
-        d1 = both_in & (a[..., 1] != 0) & (b[..., 1] != 0) & (a[..., 1] != b[..., 1])
-        d2 = both_in & (a[..., 2] != 0) & (b[..., 2] != 0) & (a[..., 2] != b[..., 2])
-        diff = r | d1 | d2
-    else:
-        diff = np.zeros((pts.shape[0], pts.shape[1], pts.shape[1]), dtype=bool)
-        for k in range(3):
-            diff |= (a[..., k] != 0) & (b[..., k] != 0) & (a[..., k] != b[..., k])
-    return diff.any(axis=(1, 2))
-
-
 def certify_map(m, graph=None, signs=None) -> Certificate:
     """Prove, refute or leave undecided every leaf of ``m`` (module notes).
 
@@ -373,9 +382,9 @@ def certify_map(m, graph=None, signs=None) -> Certificate:
     bnd = np.flatnonzero(label < 0)
     if bnd.size:
         args = _kernel_args(m, m.level[bnd], m.coords[bnd])
-        pts = np.empty((bnd.size, 2 ** m.region.ndim + 1, 3), dtype=np.int8)
-        _point_signs(*args, pts)
-        status[bnd[_straddle(space, pts)]] = STRADDLE
+        strad = np.empty(bnd.size, dtype=np.bool_)
+        _straddles(*args, strad)
+        status[bnd[strad]] = STRADDLE
     glue = ~cut | (same_wide[src] & same_wide[nb])
     return Certificate(status=status, signs=signs, count=count, components=ncomp,
                        counted=counted, seconds=time.perf_counter() - t0, reasons=reasons,
