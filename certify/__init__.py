@@ -2,10 +2,13 @@
 
 Public names: :class:`Interval` and the functions :func:`sqr`, :func:`sqrt`,
 :func:`pown`, :func:`sin`, :func:`cos` (IEEE 1788 bare intervals over the
-Numba kernels of :mod:`certify.intervals`). The map certificate, the cusp
-certificate, the path certificate and the exact checks of the paper live in
-:mod:`certify.maps`, :mod:`certify.cusps`, :mod:`certify.paths` and
-:mod:`certify.paper`.
+Numba kernels of :mod:`certify.intervals`). The rest, one module each:
+:mod:`certify.boxes` (signs over boxes, shared with the fast map),
+:mod:`certify.exact` (rational points, exact root counts, slice enclosures),
+:mod:`certify.maps` (leaf certificates, ``--refine``), :mod:`certify.cusps`
+(Krawczyk), :mod:`certify.paths` (path crossings), :mod:`certify.lift`
+(certified loop lifts) and :mod:`certify.paper` (the paper's polynomials,
+checked exactly).
 
 This package must never import :mod:`octree` at module level: the fast map
 uses :mod:`certify.intervals` and :mod:`certify._jit`.

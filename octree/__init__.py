@@ -9,8 +9,12 @@ Where things are:
 * :mod:`octree.spaces` - domains and slices
 * :mod:`octree.subdivision` - the adaptive 2^n-tree
 * :mod:`octree.regions` - connected regions, W- and Q-aspects
+* :mod:`octree.domains` - basic regions, basic components, uniqueness domains
+* :mod:`octree.trajectory` - paths in a slice and their joint images (Fig. 10)
+* :mod:`octree.report` - ``udom analyze`` and its table of the paper's claims
 * :mod:`octree.maps` - the map container and its .npz file
-* :mod:`octree.plot`, :mod:`octree.cli` - pictures and the ``udom`` command
+* :mod:`octree.plot`, :mod:`octree.figures` - pictures; every figure of the paper
+* :mod:`octree.cli` - the ``udom`` command
 """
 from .errors import InputError
 from .geometry import Geometry
