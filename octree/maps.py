@@ -120,6 +120,10 @@ class Map:
                 arrays["status"] = self.status
             with os.fdopen(fd, "wb") as fh:
                 np.savez_compressed(fh, meta=np.array(json.dumps(self.meta())), **arrays)
+            # mkstemp makes the file private (0600); give it the user's usual mode
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):

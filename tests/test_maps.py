@@ -220,3 +220,13 @@ def test_depth_that_would_not_fit_is_refused():
         build_map("workspace", None, depth=19)
     with pytest.raises(InputError, match="too deep"):
         build_map("workspace", "y=0.5", depth=40)
+
+
+def test_saved_map_has_the_usual_file_mode(tmp_path, slice_map):
+    import os
+    import stat
+    p = tmp_path / "m.npz"
+    slice_map.save(p)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~mask
