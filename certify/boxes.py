@@ -62,6 +62,9 @@ def _mean_value_sign(bank_e, bank_lo, bank_hi, offs, f, nat, tbl_box, tbl_mid, d
     return ia.sign(ia.intersect(nat, mv))
 
 
+#: the two spaces (``octree.labels`` and ``octree.spaces`` use these codes)
+WORKSPACE, JOINT = 0, 1
+
 #: boxes handled per block of a parallel loop; each block allocates its
 #: scratch arrays once (an allocation per box cost more than the box test)
 BLOCK = 256
@@ -76,22 +79,12 @@ def scratch(nv, dmax):
 
 
 @jit
-def fill_tables(sc, dmax):
-    """Power tables of the box ``sc[0:2]`` and of its midpoint enclosure ``sc[2:4]``."""
-    ia.power_table(sc[0], sc[1], dmax, sc[4][0], sc[4][1])
-    ia.power_table(sc[2], sc[3], dmax, sc[5][0], sc[5][1])
-    return sc[4], sc[5]
-
-
-@jit
 def tables(vlo, vhi, mlo, mhi, dmax):
     """Power tables of a box ``[vlo, vhi]`` and of its midpoint enclosure (allocating)."""
     sc = scratch(vlo.shape[0], dmax)
-    sc[0][:] = vlo
-    sc[1][:] = vhi
-    sc[2][:] = mlo
-    sc[3][:] = mhi
-    return fill_tables(sc, dmax)
+    ia.power_table(vlo, vhi, dmax, sc[4][0], sc[4][1])
+    ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
+    return sc[4], sc[5]
 
 
 @jit

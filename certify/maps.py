@@ -46,12 +46,11 @@ from scipy.sparse.csgraph import connected_components
 from . import exact
 from . import intervals as ia
 from ._jit import jit, pjit
-from .boxes import BLOCK, jt_signs, scratch, ws_signs
+from .boxes import BLOCK, WORKSPACE, jt_signs, scratch, ws_signs
 
 CERTIFIED, UNDECIDED, CONTRADICTED, STRADDLE = 1, 0, -1, 2
 STATUS_NAMES = {CERTIFIED: "certified", UNDECIDED: "undecided",
                 CONTRADICTED: "contradicted", STRADDLE: "straddle"}
-WORKSPACE = 0
 
 
 # --- kernels ---------------------------------------------------------------------
@@ -393,29 +392,14 @@ def certify_map(m, graph=None, signs=None) -> Certificate:
 
 # --- refinement ------------------------------------------------------------------
 def _uniform(space, signs):
-    """Children whose label fields are all proved constant (the count is proved later)."""
-    if space == WORKSPACE:
-        return (signs[:, 0] == -1) | ((signs[:, 0] == 1) & (signs[:, 1] != 0) & (signs[:, 2] != 0))
-    return (signs[:, 0] != 0) & (signs[:, 1] != 0) & (signs[:, 2] != 0)
-
-
-def _proven_bits(space, signs):
-    from octree.labels import J_DKP, J_MODE, W_FULL, W_REACH, W_SP
-    if space == WORKSPACE:
-        bits = np.where(signs[:, 0] == -1, W_FULL, 0)
-        inside = signs[:, 0] == 1
-        bits = np.where(inside, W_REACH, bits)
-        bits = np.where(inside & (signs[:, 1] != 0), W_REACH | W_SP, bits)
-        bits = np.where(_uniform(space, signs), W_FULL, bits)
-        return bits.astype(np.uint8)
-    bits = np.where((signs[:, 0] != 0) & (signs[:, 1] != 0), J_MODE, 0)
-    bits = bits | np.where(signs[:, 2] != 0, J_DKP, 0)
-    return bits.astype(np.uint8)
+    """Boxes whose label fields are all proved constant (the count is proved later)."""
+    from octree.labels import FULL, proven_bits
+    return proven_bits(space, signs) == FULL[space]
 
 
 def _split(m, targets):
     """Children (level, coords, label, proven, seen) of the leaves ``targets``."""
-    from octree.labels import _centre_codes, _sample
+    from octree.labels import _centre_codes, _sample, proven_bits
     r = m.region
     n = r.ndim
     offsets = np.array([[(c >> d) & 1 for d in range(n)] for c in range(2 ** n)],
@@ -439,7 +423,7 @@ def _split(m, targets):
             seen[mixed] = s
     seen[:, 0] = centre
     label = np.where(uni, centre, -1).astype(np.int16)
-    return lev.astype(np.int8), coords, label, _proven_bits(r.space, signs), seen, signs
+    return lev.astype(np.int8), coords, label, proven_bits(r.space, signs), seen, signs
 
 
 def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = True):

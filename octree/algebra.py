@@ -346,10 +346,15 @@ def kernel_polynomials(geom: Geometry):
         (x, y, c, s); joint: the form of the joint discriminant in
         (rho1, y, K).
     """
-    wp = workspace_polynomials(geom)
-    jd, _ = joint_discriminant(geom)
-    return (PolyBank.from_flint(workspace_form(wp.sp) + workspace_form(wp.sc), TRIG_VARS),
-            PolyBank.from_flint(joint_form(jd), JOINT_VARS))
+    return tuple(PolyBank.from_flint(*bank_polynomials(geom, space)) for space in (0, 1))
+
+
+def bank_polynomials(geom: Geometry, space: int):
+    """(forms, variable names) of a space's bank: S_P and S_C (workspace), eq. (11) (joint)."""
+    if space == 0:
+        wp = workspace_polynomials(geom)
+        return workspace_form(wp.sp) + workspace_form(wp.sc), TRIG_VARS
+    return joint_form(joint_discriminant(geom)[0]), JOINT_VARS
 
 
 def _reduced_bank(polys, names, var, ball) -> PolyBank:
@@ -409,9 +414,4 @@ def slice_bank(space: int, slice_text: str | None, geom: Geometry) -> PolyBank:
     if space == 1:
         l2 = _q(geom.as_fractions()[0])
         ball = (flint.arb(int(l2.p)) / int(l2.q)) * ball.sin()
-    wp = workspace_polynomials(geom)
-    if space == 0:
-        polys, names = workspace_form(wp.sp) + workspace_form(wp.sc), TRIG_VARS
-    else:
-        polys, names = joint_form(joint_discriminant(geom)[0]), JOINT_VARS
-    return _reduced_bank(polys, names, 1, ball)
+    return _reduced_bank(*bank_polynomials(geom, space), 1, ball)

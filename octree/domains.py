@@ -36,6 +36,7 @@ large region with the same label; the merge is reported.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -44,7 +45,7 @@ from scipy.sparse import coo_matrix
 from .labels import WORKSPACE
 from .maps import Map
 from .model import MODES, det_a, dkp, ik
-from .regions import label_regions, leaf_graph, locate
+from .regions import components, label_regions, leaf_graph, locate
 
 #: regions below this fraction of the reachable measure are fragments
 FRAGMENT = 1e-3
@@ -391,7 +392,6 @@ def basic_components(an: Analysis, mode=(1, 1), depth: int = 9) -> list[dict]:
 
     Returns one dict per basic region; an empty list for a 3D analysis.
     """
-    import math
     from .labels import fields
     from .subdivision import build_map
     m = an.map
@@ -421,7 +421,6 @@ def basic_components(an: Analysis, mode=(1, 1), depth: int = 9) -> list[dict]:
         r = reg[:, j]
         ok = r >= 0
         key[idx[ok]] |= np.int64(1) << r[ok]
-    from .regions import components
     meas = jm.measures()
     out = []
     graph = leaf_graph(jm)

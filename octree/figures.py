@@ -17,7 +17,7 @@ import os
 import numpy as np
 
 from .geometry import Geometry
-from .plot import PALETTE, draw_map, figure, save
+from .plot import PALETTE, draw_boxes, draw_map, figure, save
 
 RED, BLUE, GREEN = "#D55E00", "#0072B2", "#009E73"
 PAPER_SLICE, JOINT_SLICE = "y=0.5", "alpha2=asin(1/6)"
@@ -127,13 +127,9 @@ def fig_aspects(depth=10, geom=None):
     fig, axes = figure(1, 2, figsize=(13, 5.4), dpi=100)
     for ax, m, comp, regs, name in ((axes[0], wm, wcomp, wregs, "W-aspect"),
                                     (axes[1], jm, qcomp, qregs, "Q-aspect")):
-        from matplotlib.collections import PolyCollection
         lo, hi = m.box_bounds()
-        colours = [PALETTE[c % len(PALETTE)] if c >= 0 else "#DDDDDD" for c in comp]
-        verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
-                          np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
-                         axis=1)
-        ax.add_collection(PolyCollection(verts, facecolors=colours, edgecolors="none"))
+        draw_boxes(ax, lo, hi, [PALETTE[c % len(PALETTE)] if c >= 0 else "#DDDDDD"
+                                for c in comp])
         for r in regs:
             desc = ", ".join(f"{k}={v}" for k, v in r.label.items())
             ax.plot([], [], "s", color=PALETTE[r.id % len(PALETTE)], ms=10,
@@ -201,22 +197,18 @@ def fig_uniqueness(depth=10, geom=None, mode=(1, 1)):
     from .domains import analyze_map
     from .model import ik
     from .subdivision import build_map
-    from matplotlib.collections import PolyCollection
     geom = geom or Geometry()
     an = analyze_map(build_map("workspace", PAPER_SLICE, geom=geom, depth=depth))
     m = an.map
     n = len(an.domains)
     fig, axes = figure(2, max(n, 1), figsize=(4.2 * max(n, 1), 8), dpi=100, squeeze=False)
     lo, hi = m.box_bounds()
-    verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
-                      np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
-                     axis=1)
     rng = np.random.default_rng(0)
     for k, d in enumerate(an.domains):
         inside = np.isin(an.region_of_leaf, d["basic_regions"])
         col = np.where(inside, PALETTE[k % len(PALETTE)], "#EEEEEE")
         ax = axes[0, k]
-        ax.add_collection(PolyCollection(verts, facecolors=col, edgecolors="none"))
+        draw_boxes(ax, lo, hi, col)
         _ws_axes(ax, geom)
         ax.set_title(f"U{k}: det A {'+' if d['aspect'] > 0 else '-'}, basic regions "
                      f"{d['basic_regions']}", fontsize=9)
@@ -278,7 +270,6 @@ def fig_certificate(depth=10, geom=None, refine_levels=2):
     """The certificate: certified, straddling, undecided and contradicted leaves."""
     from certify.cusps import find_cusps
     from certify.maps import CERTIFIED, CONTRADICTED, STRADDLE, UNDECIDED, refine
-    from matplotlib.collections import PolyCollection
     from .subdivision import build_map
     geom = geom or Geometry()
     colours = {CERTIFIED: GREEN, STRADDLE: "#000000", UNDECIDED: "#E69F00",
@@ -291,11 +282,7 @@ def fig_certificate(depth=10, geom=None, refine_levels=2):
         m = build_map(space, sl, geom=geom, depth=depth)
         rm, cert, _ = refine(m, levels=refine_levels)
         lo, hi = rm.box_bounds()
-        verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
-                          np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
-                         axis=1)
-        ax.add_collection(PolyCollection(verts, facecolors=[colours[s] for s in cert.status],
-                                         edgecolors="none"))
+        draw_boxes(ax, lo, hi, [colours[s] for s in cert.status])
         for k, c in colours.items():
             ax.plot([], [], "s", color=c, ms=10, label=names[k])
         ax.legend(fontsize=8, loc="lower left")
@@ -320,17 +307,12 @@ def fig_certificate(depth=10, geom=None, refine_levels=2):
 
 def _slices_3d(ax, m, axis, value, geom, title):
     """Draw the leaves of a 3D map that meet the plane ``coordinate[axis] = value``."""
-    from matplotlib.collections import PolyCollection
     from .plot import _colours
     lo, hi = m.box_bounds()
     keep = (lo[:, axis] <= value) & (value < hi[:, axis])
     other = [d for d in range(3) if d != axis]
-    L, H = lo[keep][:, other], hi[keep][:, other]
-    verts = np.stack([np.stack([L[:, 0], L[:, 1]], 1), np.stack([H[:, 0], L[:, 1]], 1),
-                      np.stack([H[:, 0], H[:, 1]], 1), np.stack([L[:, 0], H[:, 1]], 1)], 1)
     colour = _colours(m)
-    ax.add_collection(PolyCollection(verts, facecolors=[colour[c] for c in m.label[keep]],
-                                     edgecolors="none"))
+    draw_boxes(ax, lo[keep][:, other], hi[keep][:, other], [colour[c] for c in m.label[keep]])
     r = m.region
     ax.set_xlim(r.lo[other[0]], r.hi[other[0]])
     ax.set_ylim(r.lo[other[1]], r.hi[other[1]])

@@ -43,11 +43,10 @@ import numpy as np
 from numba import prange
 
 from certify._jit import jit, pjit
-from certify.boxes import BLOCK, jt_signs, scratch, ws_signs
+from certify.boxes import BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
 
 from .model import _jt_fields, _jt_fields_count, _ws_fields, _ws_fields_count
 
-WORKSPACE, JOINT = 0, 1
 
 # proven bits
 W_REACH, W_SP, W_DKP = 1, 2, 4
@@ -143,26 +142,36 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 
 @jit
-def _ws_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work):
-    reach, sp, sc = ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work)
-    if reach == -1:
+def _bits(space, s0, s1, s2):
+    """Proven bits from the three proved signs of a box (:mod:`certify.boxes`)."""
+    if space == WORKSPACE:
+        if s0 == -1:
+            return W_FULL        # unreachable throughout: every field is constant
+        if s0 == 0:
+            return 0
+        if s1 == 0:
+            return W_REACH
+        if s2 == 0:
+            return W_REACH | W_SP
         return W_FULL
-    if reach == 0:
-        return 0
-    if sp == 0:
-        return W_REACH
-    if sc == 0:
-        return W_REACH | W_SP
-    return W_FULL
-
-
-@jit
-def _jt_proven(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work):
-    s2, s3, disc = jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, work)
-    proven = J_MODE if (s2 != 0 and s3 != 0) else 0
-    if disc != 0:
+    proven = J_MODE if (s0 != 0 and s1 != 0) else 0
+    if s2 != 0:
         proven |= J_DKP
     return proven
+
+
+@pjit
+def _bits_batch(space, signs, out):
+    for i in prange(signs.shape[0]):
+        out[i] = _bits(space, signs[i, 0], signs[i, 1], signs[i, 2])
+
+
+def proven_bits(space: int, signs) -> np.ndarray:
+    """Proven bits of boxes from their proved signs, an (N, 3) array."""
+    signs = np.ascontiguousarray(signs, dtype=np.int8)
+    out = np.empty(signs.shape[0], dtype=np.uint8)
+    _bits_batch(space, signs, out)
+    return out
 
 
 @pjit
@@ -183,9 +192,10 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, of
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
             if space == WORKSPACE:
-                proven[i] = _ws_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
+                s = ws_signs(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
             else:
-                proven[i] = _jt_proven(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
+                s = jt_signs(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
+            proven[i] = _bits(space, s[0], s[1], s[2])
 
 
 @pjit

@@ -40,6 +40,16 @@ def _colours(m: Map):
     return colour
 
 
+def draw_boxes(ax, lo, hi, colours, alpha=1.0) -> None:
+    """Fill axis-aligned rectangles ``[lo, hi]`` (arrays (N, 2)), one colour each."""
+    from matplotlib.collections import PolyCollection
+    verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
+                      np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
+                     axis=1)
+    ax.add_collection(PolyCollection(verts, facecolors=list(colours), edgecolors="none",
+                                     linewidths=0, alpha=alpha))
+
+
 def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=False) -> None:
     """Draw a 2D map on matplotlib axes: one colour per label, region ids.
 
@@ -54,7 +64,6 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=Fals
         A legend of the labels, right of the axes (below them with
         ``legend_below``); it stays when the caller adds a legend of its own.
     """
-    from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
 
     r = m.region
@@ -62,11 +71,7 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=Fals
         raise ValueError("only 2D slices can be drawn; map a slice with --slice")
     lo, hi = m.box_bounds()
     colour = _colours(m)
-    verts = np.stack([np.stack([lo[:, 0], lo[:, 1]], 1), np.stack([hi[:, 0], lo[:, 1]], 1),
-                      np.stack([hi[:, 0], hi[:, 1]], 1), np.stack([lo[:, 0], hi[:, 1]], 1)],
-                     axis=1)
-    ax.add_collection(PolyCollection(verts, facecolors=[colour[c] for c in m.label],
-                                     edgecolors="none", linewidths=0, alpha=alpha))
+    draw_boxes(ax, lo, hi, [colour[c] for c in m.label], alpha)
     ax.set_xlim(r.lo[0], r.hi[0])
     ax.set_ylim(r.lo[1], r.hi[1])
     ax.set_xlabel(f"{r.axes[0]} [{UNITS[r.axes[0]]}]")

@@ -8,6 +8,33 @@ from octree import Geometry, dkp
 from octree.algebra import kernel_polynomials
 
 
+def _float_cusp_roots(y, a, c, l3):
+    roots = []
+    for K0 in np.linspace(-l3, l3, 25):
+        for p0 in np.linspace(-np.pi, np.pi, 25, endpoint=False):
+            K, p = K0, p0
+            for _ in range(60):
+                C, S = np.cos(p), np.sin(p)
+                g1 = (K - c * C) * c * S - (y - a * S) * a * C
+                g2 = c * c * S * S + (K - c * C) * c * C + a * a * C * C + (y - a * S) * a * S
+                g3 = 4 * (c * c - a * a) * S * C - c * K * S + a * y * C
+                J = np.array([[c * S, g2], [c * C, g3]])
+                if abs(np.linalg.det(J)) < 1e-14:
+                    break
+                dK, dp = np.linalg.solve(J, [g1, g2])
+                K, p = K - dK, p - dp
+                if abs(dK) + abs(dp) < 1e-14:
+                    break
+            C, S = np.cos(p), np.sin(p)
+            res = abs((K - c * C) * c * S - (y - a * S) * a * C) + abs(
+                c * c * S * S + (K - c * C) * c * C + a * a * C * C + (y - a * S) * a * S)
+            p = (p + np.pi) % (2 * np.pi) - np.pi
+            if res < 1e-10 and abs(K) < l3 and not any(
+                    abs(K - k) < 1e-7 and abs(p - q) < 1e-7 for k, q in roots):
+                roots.append((K, p))
+    return roots
+
+
 @pytest.fixture(scope="module")
 def paper_cusps():
     return find_cusps("alpha2=asin(1/6)")
@@ -16,7 +43,9 @@ def paper_cusps():
 def test_cusps_are_certified_and_narrow(paper_cusps):
     cs = paper_cusps["cusps"]
     assert paper_cusps["excluded_elsewhere"] and not paper_cusps["undecided"]
-    assert len(cs) == 4       # compared with the paper's "four" in the report
+    # an independent float count: Newton on f' = f'' = 0 in (K, phi) from a grid of
+    # starts, distinct roots with |K| < l3, two cusps (alpha3 = +-acos(K/l3)) each
+    assert len(cs) == 2 * len(_float_cusp_roots(0.5, 1.0, 2.0, 3.0))
     for c in cs:
         for k in ("rho1", "alpha3", "phi"):
             lo, hi = c[k]
