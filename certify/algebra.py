@@ -359,7 +359,7 @@ def bank_polynomials(geom: Geometry, space: int):
     return joint_form(joint_discriminant(geom)[0]), JOINT_VARS
 
 
-def _reduced_bank(polys, names, var, ball) -> PolyBank:
+def reduced_bank(polys, names, var, ball) -> PolyBank:
     """A bank of ``polys`` with variable ``var`` replaced by the arb ``ball``.
 
     Terms that differ only in the power of ``var`` merge; each coefficient
@@ -410,4 +410,4 @@ def slice_bank(space: int, slice_text: str | None, geom: Geometry) -> PolyBank:
     if space == 1:
         l2 = to_fmpq(geom.as_fractions()[0])
         ball = (flint.arb(int(l2.p)) / int(l2.q)) * ball.sin()
-    return _reduced_bank(*bank_polynomials(geom, space), 1, ball)
+    return reduced_bank(*bank_polynomials(geom, space), 1, ball)

@@ -182,13 +182,17 @@ def _jt_modes(bk, ints, msign, V, plo, phi, modes):
 
 
 @jit
-def _disc_changes(bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi):
-    """Does a factor of the DKP discriminant take two proved signs at the
-    corners of the box? (then the count most likely changes in it)"""
+def _disc_changes(bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd):
+    """Does a factor of odd multiplicity in the DKP discriminant take two proved
+    signs at the corners of the box? (then the discriminant changes sign: the
+    count most likely changes in the box; a factor of even multiplicity, such
+    as the 3-RPR's degeneracy factor, does not tell)"""
     nf = ints[fb.H_NDISC]
     nvar = 2 * ndof
     n = axes.shape[0]
     for f in range(nf):
+        if not odd[f]:
+            continue
         row = ints[fb.H_DISC] + f * (1 + nvar)
         pos = False
         neg = False
@@ -211,7 +215,7 @@ def _disc_changes(bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi):
 
 @jit
 def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, budget,
-             whole, V, M, B, W, plo, phi, res, resm, stack, c, blo, bhi, modes, acc, out):
+             whole, odd, V, M, B, W, plo, phi, res, resm, stack, c, blo, bhi, modes, acc, out):
     """Proofs of one joint leaf (module notes): ``out[0]`` 1 when the DKP count
     is proved constant, ``out[1:4]`` the proved mode signs (0 not proved).
 
@@ -229,7 +233,7 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
         if _jt_modes(bk, ints, msign, V, plo, phi, modes):
             ok = ints[fb.H_NDISC] > 0 and fb.disc_test(bk, ints, V, M, B, plo, phi)
             if not ok and not (ints[fb.H_NDISC] > 0 and _disc_changes(
-                    bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi)):
+                    bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd)):
                 ok = fb.fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False,
                                    budget, B)
             if ok:
@@ -277,7 +281,7 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
             if fb.disc_test(bk, ints, V, M, B, plo, phi):
                 _block(res, K, k, c, n, 1)
             elif (k == 0 or k == K) and _disc_changes(bk, ints, roles, owner, ndof, blo, bhi,
-                                                      axes, W, plo, phi):
+                                                      axes, W, plo, phi, odd):
                 # (looked for on the leaf and on the smallest sub-boxes only)
                 dkp_fail = True
             else:
@@ -601,8 +605,8 @@ def _leaf_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi):
 
 @pjit
 def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, roles, owner,
-                 dlo, dhi, branches, msign, ndof, eb, etab, K, budget, use_sc, strong, whole,
-                 out):
+                 dlo, dhi, branches, msign, ndof, eb, etab, odd, K, budget, use_sc, strong,
+                 whole, out):
     """(L, 4) proofs of leaves (see :func:`_jt_leaf`, :func:`_ws_leaf`)."""
     L = coords.shape[0]
     nv = roles.shape[0]
@@ -643,8 +647,8 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
                          r2, r3, stack, c, blo, bhi, node, res)
             else:
                 _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K,
-                         budget, whole[i], V, M, B, W, plo, phi, r1, r2, stack, c, blo, bhi,
-                         modes, acc, res)
+                         budget, whole[i], odd, V, M, B, W, plo, phi, r1, r2, stack, c, blo,
+                         bhi, modes, acc, res)
             for j in range(4):
                 out[i, j] = res[j]
 
@@ -785,24 +789,63 @@ def _pack(mech, key):
 
 
 def region_kernels(mech, region):
-    """(kernels, exact slice value) of a region, as the fast map chooses them
-    (:meth:`octree.generic.Pipeline.kernels_for`): a joint map whose slice fixes a
-    length joint at a rational value (or no slice) gets the factors of the DKP
-    discriminant with the value substituted exactly; a workspace map the
-    characteristic surfaces. The exact value (a Fraction) is returned where the
-    factors hold on the exact slice only, else None."""
+    """(kernels, exact slice value, odd) of a region, as the fast map chooses the
+    kernels (:meth:`octree.generic.Pipeline.kernels_for`): a joint map whose slice
+    fixes a length joint at a rational value (or no slice) gets the factors of
+    the DKP discriminant with the value substituted exactly; a workspace map
+    the characteristic surfaces and the discriminant's factors in all the
+    joints. The exact value (a Fraction) is returned where the factors hold on
+    the exact slice only, else None; ``odd`` flags the factors of odd
+    multiplicity (:func:`odd_factors`)."""
     if region.space != JOINT:
-        return _pack(mech, "sc"), None
+        return _pack(mech, "sc"), None, odd_factors(mech, ())
     if region.slice_name is None:
-        return _pack(mech, ()), None
+        return _pack(mech, ()), None, odd_factors(mech, ())
     v = mech.variable(region.slice_name)
     try:
         value = Fraction(region.slice_text.split("=", 1)[1].strip())
     except (ValueError, ZeroDivisionError):
-        return _pack(mech, "plain"), None
+        return _pack(mech, "plain"), None, np.zeros(0, dtype=np.bool_)
     if v.is_angle:
-        return _pack(mech, "plain"), None
-    return _pack(mech, ((v.name, value),)), value
+        return _pack(mech, "plain"), None, np.zeros(0, dtype=np.bool_)
+    fixed = ((v.name, value),)
+    return _pack(mech, fixed), value, odd_factors(mech, fixed)
+
+
+_ODD: dict = {}
+
+
+def odd_factors(mech, fixed) -> np.ndarray:
+    """Which factors of :func:`certify.derive.discriminant_factors` (in its order)
+    have odd multiplicity in the DKP discriminant: only these change its sign.
+
+    The discriminant is computed again here as ``discriminant_factors`` computes
+    it (that function returns the factors without multiplicities)."""
+    key = (hash(mech), fixed)
+    if key not in _ODD:
+        factors = discriminant_factors(mech, fixed)
+        odd = np.zeros(len(factors), dtype=np.bool_)
+        if factors:
+            from .derive import t_context, tan_half as tan_half_poly
+            red = derive(mech).reductions[0]
+            if mech.dof == 3:
+                ctx = t_context(mech)
+                P, var = tan_half_poly(red.G, mech, ctx), "t"
+            else:
+                ctx, P, var = red.G.context(), red.G, red.var
+            if fixed:
+                import flint
+                vals = dict(fixed)
+                subs = [ctx.constant(flint.fmpq(vals[n].numerator, vals[n].denominator))
+                        if n in vals else ctx.gen(i) for i, n in enumerate(ctx.names())]
+                P = P.compose(*subs, ctx=ctx)
+            mult = {}
+            for f, e in P.discriminant(var).factor()[1]:
+                mult[str(f)] = e
+            for k, f in enumerate(factors):
+                odd[k] = mult.get(str(f), 1) % 2 == 1
+        _ODD[key] = odd
+    return _ODD[key]
 
 
 _EXTRA: dict = {}
@@ -859,7 +902,7 @@ class MechanismProver:
         self.region = r
         self.space = r.space
         self.ndof = self.mech.dof
-        self.kernels, self.exact_slice = region_kernels(self.mech, r)
+        self.kernels, self.exact_slice, self.odd = region_kernels(self.mech, r)
         self.branches = np.array(self.d.modes[self.mode], dtype=np.int64)
         self.msign = np.array([l.mode_sign for l in self.d.legs], dtype=np.int64)
         self.K = SUB_LEVELS[r.ndim] if sub_levels is None else sub_levels
@@ -932,7 +975,7 @@ class MechanismProver:
         coords = m.coords if coords is None else coords
         out = np.zeros((coords.shape[0], 4), dtype=np.int8)
         if coords.shape[0]:
-            _leaf_proofs(*self._kernel_args(levels, coords, widen, fixed), self.K,
+            _leaf_proofs(*self._kernel_args(levels, coords, widen, fixed), self.odd, self.K,
                          self.budget, self.use_sc, bool(strong),
                          np.ascontiguousarray(whole, dtype=np.bool_), out)
         return out

@@ -50,7 +50,7 @@ from scipy.sparse.csgraph import connected_components
 
 from . import exact, intervals as ia
 from .adjacency import leaf_graph
-from .algebra import _reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
+from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
 from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
 from .jit import jit, pjit
 from .labels import expected_codes, fields
@@ -325,7 +325,7 @@ def slab_bank(m, slo, shi):
         return kernel_polynomials(m.geom)[r.space]
     l2 = to_fmpq(m.geom.as_fractions()[0])
     y = (flint.arb(int(l2.p)) / int(l2.q)) * flint.arb(slo).union(flint.arb(shi)).sin()
-    return _reduced_bank(*bank_polynomials(m.geom, JOINT), 1, y)
+    return reduced_bank(*bank_polynomials(m.geom, JOINT), 1, y)
 
 
 def _prove_counts(m, ok, graph, prover=None, signs=None):

@@ -249,11 +249,10 @@ def cmd_regions(args) -> int:
 
 def cmd_certify(args) -> int:
     from certify.maps import certify_map
+    from .generic import load_map
     from .refine import refine, region_report
-    from .maps import Map
-    _paper_only(args, "certify")
 
-    m = Map.load(args.file)
+    m = load_map(args.file)        # the mechanism and its working mode come with the map
     if args.refine:
         out, cert, origin = refine(m, levels=args.levels, budget_s=args.budget,
                                    quiet=args.quiet)
@@ -584,7 +583,6 @@ def parser() -> argparse.ArgumentParser:
     ce.add_argument("-o", "--output", help="save the certified map (status per leaf)")
     ce.add_argument("--json", action="store_true")
     ce.add_argument("--quiet", action="store_true", help="no progress bar")
-    mech_options(ce)
     ce.set_defaults(func=cmd_certify)
     cu = sub.add_parser("cusps", help="certified cusp points of a joint slice")
     cu.add_argument("--slice", default=None,

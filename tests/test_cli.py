@@ -77,6 +77,24 @@ def test_certify_and_refine_json(tmp_path):
     assert text.returncode == 0 and "certified" in text.stdout
 
 
+def test_certify_a_mechanism_map(tmp_path):
+    """udom certify reads the mechanism and its working mode from the saved map."""
+    src, out = tmp_path / "fb.npz", tmp_path / "fbc.npz"
+    assert udom("map", "joint", "--mechanism", "fivebar", "--depth", "6", "-o", str(src),
+                "--quiet").returncode == 0
+    d = json.loads(udom("certify", str(src), "--json", "--quiet").stdout)
+    assert d["contradicted"] == 0 and d["count_components_proved"] >= 1
+    assert d["certified"] + d["undecided"] + d["straddle"] == d["leaves"]
+    r = udom("certify", str(src), "--refine", "--levels", "2", "--json", "--quiet",
+             "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    d2 = json.loads(r.stdout)
+    assert d2["contradicted"] == 0 and d2["depth"] == 8
+    assert d2["certified_measure_fraction"] > d["certified_measure_fraction"]
+    again = json.loads(udom("regions", str(out), "--json").stdout)
+    assert again["mechanism"] == "fivebar"
+
+
 def test_verify_paper_lines_and_exit_status():
     r = udom("verify-paper")
     assert r.returncode == 0, r.stdout + r.stderr
