@@ -20,10 +20,99 @@ from certify.errors import InputError
 
 
 class _Parser(argparse.ArgumentParser):
+    """One-line errors; an ``epilog`` may be a callable, evaluated only for ``--help``
+    (``udom figures --help`` lists the figures without every command importing them)."""
+
     def error(self, message):
         # one line, no usage block: say what is wrong and where to look
         sys.stderr.write(f"udom: error: {message} (see 'udom --help')\n")
         sys.exit(2)
+
+    def format_help(self):
+        if callable(self.epilog):
+            self.epilog = self.epilog()
+        return super().format_help()
+
+
+# --- output paths: one check for every command, before any computation ----------
+#: what an output may be: a map file, a picture, or a folder of files
+MAP_FILE, PLOT_FILE, FOLDER = "map", "plot", "folder"
+
+
+def _plot_formats() -> dict:
+    """The file formats matplotlib can write (extension -> description)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+    return FigureCanvasBase.get_supported_filetypes()
+
+
+def _writable_folder(folder: str, what: str) -> None:
+    import os
+    import tempfile
+    if not os.path.isdir(folder):
+        raise InputError(f"{what}: the folder {folder} does not exist; create it first "
+                         "or choose another path")
+    try:
+        # the one reliable test (permissions, read-only or special file systems):
+        # create and remove a file where the output will go
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise InputError(f"{what}: cannot create a file in the folder {folder} "
+                         f"({exc.strerror or exc}); choose another path")
+
+
+def check_output(path: str, kind: str, option: str = "-o") -> None:
+    """Refuse an output path that cannot be written, before any computation.
+
+    Parameters
+    ----------
+    path : str
+        The path the user gave.
+    kind : ``MAP_FILE`` (a ``.npz`` map), ``PLOT_FILE`` (a picture in a format
+        matplotlib writes: .png, .pdf, .svg, ...) or ``FOLDER`` (created if
+        missing, inside an existing folder).
+    option : str
+        The option's name, for the message.
+
+    Raises
+    ------
+    InputError
+        The folder is missing or not writable, the path is a folder where a
+        file is wanted (or a file where a folder is), or the extension is not
+        one the writer supports.
+    """
+    import os
+    what = f"{option} {path}"
+    full = os.path.abspath(os.path.expanduser(path))
+    if kind == FOLDER:
+        if os.path.exists(full) and not os.path.isdir(full):
+            raise InputError(f"{what}: is a file; {option} takes a folder")
+        _writable_folder(full if os.path.isdir(full) else os.path.dirname(full), what)
+        return
+    if os.path.isdir(full):
+        raise InputError(f"{what}: is a folder; {option} takes a file name")
+    ext = os.path.splitext(full)[1].lower().lstrip(".")
+    if kind == MAP_FILE and ext != "npz":
+        raise InputError(f"{what}: a map is saved as .npz; use e.g. {option} map.npz")
+    # the usual formats need no import of matplotlib (half a second)
+    if kind == PLOT_FILE and ext not in ("png", "pdf", "svg"):
+        formats = _plot_formats()
+        if ext not in formats:
+            raise InputError(f"{what}: pictures are written as .png, .pdf, .svg (or "
+                             f"{', '.join('.' + f for f in sorted(formats) if f not in ('png', 'pdf', 'svg'))}), "
+                             f"not {'.' + ext if ext else 'a file without extension'}")
+    _writable_folder(os.path.dirname(full), what)
+    if os.path.exists(full) and not os.access(full, os.W_OK):
+        raise InputError(f"{what}: the file exists and is not writable")
+
+
+def _check_outputs(args) -> None:
+    """Every output of the command (its ``outputs`` default: attribute -> kind)."""
+    for attr, kind in getattr(args, "outputs", {}).items():
+        value = getattr(args, attr, None)
+        if value:
+            option = "--" + attr if attr != "output" else "-o"
+            check_output(value, kind, option)
 
 
 def _summary(m, seconds=None) -> dict:
@@ -230,6 +319,9 @@ def cmd_regions(args) -> int:
     from .maps import Map
 
     m = load_map(args.file)
+    if args.plot and m.region.ndim != 2:
+        raise InputError(f"--plot draws 2D slices and {args.file} is a 3D map; map a slice "
+                         "(udom map ... --slice y=0.5 -o FILE.npz) or drop --plot")
     if not isinstance(m, Map) or m.extra.get("mechanism", "rpr2prr") != "rpr2prr":
         from .generic import pipeline
         pipe = pipeline(m.geom.mechanism)
@@ -252,10 +344,13 @@ def cmd_certify(args) -> int:
     from .generic import load_map
     from .refine import refine, region_report
 
+    for opt, value in (("--levels", args.levels), ("--budget", args.budget)):
+        if value is not None and not args.refine:
+            raise InputError(f"{opt} limits --refine; add --refine or drop {opt}")
     m = load_map(args.file)        # the mechanism and its working mode come with the map
     if args.refine:
-        out, cert, origin = refine(m, levels=args.levels, budget_s=args.budget,
-                                   quiet=args.quiet)
+        out, cert, origin = refine(m, levels=4 if args.levels is None else args.levels,
+                                   budget_s=args.budget, quiet=args.quiet)
         if out.extra.get("refine_interrupted"):
             sys.stderr.write("udom: interrupted; the leaves refined so far are certified"
                              + (f" and saved to {args.output}\n" if args.output else "\n"))
@@ -326,20 +421,47 @@ def cmd_cusps(args) -> int:
         print(json.dumps(out))
         return 0
     where = out["slice"] or "the joint space"
+    und = out["undecided"]
+    if out["excluded_elsewhere"]:
+        rest = "other cusps excluded elsewhere (proved)"
+    else:
+        rest = (f"other cusps NOT excluded elsewhere: {len(und)} part(s) of the slice "
+                f"({sum(u.get('boxes', 0) for u in und)} boxes) are undecided, listed "
+                "below with the reason")
     print(f"{len(out['cusps'])} cusp points in {where} "
-          f"({out['boxes_examined']} boxes, {out['seconds']:.2f} s); other cusps "
-          f"{'excluded' if out['excluded_elsewhere'] else 'NOT excluded'} elsewhere")
+          f"({out['boxes_examined']} boxes, {out['seconds']:.2f} s); {rest}")
     for c in out["cusps"]:
         parts = [f"{k} in [{c[k][0]:.15g}, {c[k][1]:.15g}]" for k in names if k in c]
         print("  " + ", ".join(parts) + ("  (triple root)" if c["triple_root"] else ""))
-    for u in out["undecided"]:
+    for u in und:
         box = u.get("box", {k: u[k] for k in ("K", "phi") if k in u})
-        print("  undecided: " + ", ".join(f"{k} in [{v[0]:.6g}, {v[1]:.6g}]"
-                                          for k, v in box.items()) + f" ({u['reason']})")
+        parts = [f"{k} in [{v[0]:.6g}, {v[1]:.6g}]" for k, v in box.items()]
+        if mech is None and "K" in box:
+            # K = l3 cos alpha3 (certify.cusps): the joint the user knows
+            from certify.geometry import Geometry as G
+            l3 = G.parse(args.geometry).l3
+            import math
+            a = sorted(math.acos(max(-1.0, min(1.0, k / l3))) for k in box["K"])
+            parts.append(f"i.e. alpha3 = +-[{a[0]:.6g}, {a[1]:.6g}]")
+        print("  undecided: " + ", ".join(parts)
+              + (f", {u['boxes']} boxes" if u.get("boxes") else "")
+              + f": {_CUSP_REASONS.get(u['reason'], u['reason'])}")
     for dp in out.get("degenerate", []):
         print("  degenerate point (no cusp): " + ", ".join(
             f"{k} in [{v[0]:.12g}, {v[1]:.12g}]" for k, v in dp["joints"].items()))
     return 0
+
+
+#: the certifier's short reasons for an undecided part of a cusp search, spelled out
+_CUSP_REASONS = {
+    "no Krawczyk proof": "no Krawczyk proof (the test proves one simple zero of the cusp "
+                         "system in a box; it fails at a singular zero, e.g. where cusps "
+                         "meet, or where the slice is degenerate)",
+    "box budget": "the search's box budget ran out before these boxes were examined (the "
+                  "slice may hold a curve of degenerate points)",
+    "a zero at alpha3 = 0 or pi": "a zero at alpha3 = 0 or pi, where the two cusps "
+                                  "alpha3 = +-acos(K/l3) meet",
+}
 
 
 def cmd_analyze(args) -> int:
@@ -368,15 +490,16 @@ def cmd_trajectory(args) -> int:
     from .domains import analyze_map
     from certify.geometry import Geometry
     from .subdivision import build_map
-    from .trajectory import FIG10_PATH, analyze_trajectory, parse_path, plot_trajectory
+    from .trajectory import FIG10_PATH, analyze_trajectory, check_path, plot_trajectory
     mech = _mechanism(args)
     if mech is not None:
         return _trajectory_mechanism(args, mech)
     args.slice = args.slice or "y=0.5"
     args.path = args.path or FIG10_PATH
     geom = Geometry.parse(args.geometry)
-    pts = parse_path(args.path)
-    an = analyze_map(build_map("workspace", args.slice, geom=geom, depth=args.depth))
+    pts = check_path(args.path, args.slice, geom)    # before the map is built
+    an = analyze_map(build_map("workspace", args.slice, geom=geom, depth=args.depth,
+                               quiet=args.quiet))
     out = analyze_trajectory(pts, args.slice, geom, analysis=an)
     if args.plot:
         plot_trajectory(out, an, args.plot, geom)
@@ -389,14 +512,17 @@ def cmd_trajectory(args) -> int:
     print(f"  S_P crossings: {len(out['sp_crossings'])}; S_C crossings: "
           f"{len(out['sc_crossings'])}")
     for c in out["sc_crossings"]:
-        print(f"    S_C on segment {c['segment']}: x in [{c['x'][0]:.12g}, {c['x'][1]:.12g}], "
-              f"phi in [{c['phi'][0]:.12g}, {c['phi'][1]:.12g}] ({c['from']:+d} -> {c['to']:+d})")
+        print(f"    S_C on segment {c['segment']}: x {_enclosure(c['x'])}, "
+              f"phi {_enclosure(c['phi'])} ({c['from']:+d} -> {c['to']:+d})")
     seq = " -> ".join(f"B{d['basic_region']}{d['uniqueness_domains']}" for d in out["domains"])
     print(f"  basic regions [uniqueness domains] visited: {seq}")
     for s in out["swept_angles"]:
         if tuple(s["mode"])[0] == 1:
-            print(f"  mode {s['mode']}: {s['degrees']:+.1f} degrees around cusp "
-                  f"(rho1 {s['cusp']['rho1']:.6f}, alpha3 {s['cusp']['alpha3']:.6f})")
+            angle = (f"{s['degrees']:+.1f} degrees" if s["degrees"] is not None
+                     else "no swept angle")
+            print(f"  mode {s['mode']}: {angle} around cusp (rho1 {s['cusp']['rho1']:.6f}, "
+                  f"alpha3 {s['cusp']['alpha3']:.6f})"
+                  + (f": {s['why']}" if s.get("why") else ""))
     print(f"  joins two uniqueness domains without a singularity: "
           f"{out['joins_uniqueness_domains']}")
     for r in out["reasons"]:
@@ -416,8 +542,7 @@ def cmd_loop(args) -> int:
     args.slice = args.slice or PAPER_JOINT_SLICE
     centre = None
     if args.centre:
-        from .trajectory import parse_path
-        centre = parse_path(args.centre + ";" + args.centre)[0]
+        centre = _parse_centre(args.centre, ("rho1", "alpha3"))
     out = lift_loop(args.slice, geom, centre=centre, radius=args.radius)
     if args.plot and out.get("certified"):
         plot_loop(out, args.plot, geom)
@@ -447,6 +572,40 @@ def _trajectory_mechanism(args, mech) -> int:
     return 0
 
 
+def _enclosure(iv) -> str:
+    """A certified enclosure as text; one that only rounds an exact 0 outward
+    (e.g. [-4.9e-324, 4.9e-324] where the path has phi = 0) reads '= 0'."""
+    lo, hi = iv
+    if lo <= 0.0 <= hi and max(-lo, hi) < 1e-300:
+        return "= 0"
+    return f"in [{lo:.12g}, {hi:.12g}]"
+
+
+def _parse_centre(text: str, names) -> tuple:
+    """``--centre A,B``: the two free joints of the loop's centre."""
+    from certify.expressions import parse_value
+    parts = [v.strip() for v in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise InputError(f"--centre takes the circle's centre as two values "
+                         f"'{names[0]},{names[1]}' (e.g. 1.3,1.28); got {text!r}")
+    return tuple(parse_value(v) for v in parts)
+
+
+def _why_no_lift(out) -> str:
+    """The reason no lift was certified, from the continuations tried."""
+    if out.get("reason"):
+        return out["reason"]
+    tried = out.get("tried", [])
+    if not tried:
+        return ("the circle's start point has no DKP solution (the loop lies outside "
+                "the reachable joint space); give another --centre or --radius")
+    met = sum(1 for t in tried if t.get("lift") == "meets a singularity")
+    failed = sum(1 for t in tried if t.get("certified") is False)
+    return (f"of {len(tried)} continuations (each DKP solution, both directions), "
+            f"{met} meet a singularity and {failed} could not be certified; try a "
+            "smaller --radius")
+
+
 def _jsonable(v):
     """numpy scalars and arrays in JSON output."""
     import numpy as np
@@ -459,12 +618,14 @@ def _jsonable(v):
 
 def _print_loop(args, out, where: str) -> int:
     """What ``udom loop`` prints (or its JSON); status 1 when no lift is certified."""
+    if not out["certified"]:
+        out = dict(out, reason=_why_no_lift(out))
     if args.json:
         print(json.dumps(out))
         return 0 if out["certified"] else 1
     if not out["certified"]:
-        print(f"no certified lift of the loop around {where} (radius {out['radius']:.4g})"
-              + (f": {out['reason']}" if out.get("reason") else ""))
+        print(f"no certified lift of the loop around {where} (radius {out['radius']:.4g}): "
+              + _why_no_lift(out))
         return 1
     what = ("changes assembly mode" if out["assembly_mode_changed"]
             else "returns to its start pose" if out["returns_to_start"] else "is undecided")
@@ -478,7 +639,6 @@ def _print_loop(args, out, where: str) -> int:
 
 def _loop_mechanism(args, mech) -> int:
     """``udom loop --mechanism M --slice NAME=VALUE``: any 3-DOF mechanism."""
-    from certify.expressions import parse_value
     from certify.triple import parse_slice
     from .loop import lift_loop_mechanism
     if args.plot:
@@ -489,11 +649,8 @@ def _loop_mechanism(args, mech) -> int:
     parse_slice(mech, args.slice)
     centre = None
     if args.centre:
-        parts = [v.strip() for v in args.centre.split(",")]
-        if len(parts) != 2:
-            free = [v.name for v in mech.joints if v.name != args.slice.split("=")[0].strip()]
-            raise InputError(f"--centre takes the two free joints, '{free[0]},{free[1]}'")
-        centre = tuple(parse_value(v) for v in parts)
+        free = [v.name for v in mech.joints if v.name != args.slice.split("=")[0].strip()]
+        centre = _parse_centre(args.centre, free)
     out = lift_loop_mechanism(mech, args.slice, centre=centre, radius=args.radius)
     return _print_loop(args, out, f"{mech.name} {out['centre']}")
 
@@ -523,10 +680,38 @@ def _depth(text):
     return v
 
 
+def _positive(option: str, what: str):
+    """An argparse type: a finite number > 0."""
+    def read(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number ({what})")
+        if not (v > 0 and v < float("inf")):
+            raise argparse.ArgumentTypeError(f"must be > 0 ({what}), got {text}")
+        return v
+    read.__name__ = option.lstrip("-")      # argparse names the type in its messages
+    return read
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("udom")
+    except PackageNotFoundError:       # run from a source tree that is not installed
+        return "unknown (not installed)"
+
+
+def _figure_names() -> str:
+    from .figures import FIGURES
+    return "figures (for --only): " + ", ".join(FIGURES)
+
+
 def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="udom", description="Aspects, regions and uniqueness domains of "
                 "planar parallel mechanisms; the default is the RPR-2PRR robot of "
                 "Chablat, Moroz and Wenger.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def mech_options(q, modes=False):
@@ -550,11 +735,11 @@ def parser() -> argparse.ArgumentParser:
                     help="no leaf above this level (default min(4, depth))")
     mp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     mp.add_argument("-o", "--output", help="save the map to FILE.npz")
-    mp.add_argument("--plot", help="draw the slice to FILE.png")
+    mp.add_argument("--plot", help="draw the slice to FILE.png (or .pdf, .svg)")
     mp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mech_options(mp, modes=True)
-    mp.set_defaults(func=cmd_map)
+    mp.set_defaults(func=cmd_map, outputs={"output": MAP_FILE, "plot": PLOT_FILE})
     me = sub.add_parser("mechanisms", help="list the built-in mechanisms")
     me.add_argument("--json", action="store_true", help="one JSON object on stdout")
     me.set_defaults(func=cmd_mechanisms)
@@ -567,30 +752,32 @@ def parser() -> argparse.ArgumentParser:
     de.add_argument("--json", action="store_true", help="one JSON object on stdout")
     de.set_defaults(func=cmd_derive)
     rg = sub.add_parser("regions", help="list the regions of a saved map")
-    rg.add_argument("file")
-    rg.add_argument("--json", action="store_true")
-    rg.add_argument("--plot", help="draw the slice to FILE.png")
-    rg.set_defaults(func=cmd_regions)
+    rg.add_argument("file", help="a map saved by 'udom map ... -o FILE.npz'")
+    rg.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    rg.add_argument("--plot", help="draw the slice (a 2D map) to FILE.png (or .pdf, .svg)")
+    rg.add_argument("--quiet", action="store_true", help="no progress bar")
+    rg.set_defaults(func=cmd_regions, outputs={"plot": PLOT_FILE})
     ce = sub.add_parser("certify", help="prove or refute every leaf of a saved map")
-    ce.add_argument("file")
+    ce.add_argument("file", help="a map saved by 'udom map ... -o FILE.npz'")
     ce.add_argument("--refine", action="store_true",
                     help="split undecided and boundary leaves until certified")
-    ce.add_argument("--levels", type=_depth, default=4,
+    ce.add_argument("--levels", type=_depth, default=None,
                     help="with --refine: at most this many levels below the map's depth "
                     "(default 4)")
-    ce.add_argument("--budget", type=float, default=None,
-                    help="with --refine: stop splitting after this many seconds")
-    ce.add_argument("-o", "--output", help="save the certified map (status per leaf)")
-    ce.add_argument("--json", action="store_true")
+    ce.add_argument("--budget", type=_positive("--budget", "seconds"), default=None,
+                    help="with --refine: stop splitting after this many seconds (> 0)")
+    ce.add_argument("-o", "--output", help="save the certified map (status per leaf) "
+                    "to FILE.npz")
+    ce.add_argument("--json", action="store_true", help="one JSON object on stdout")
     ce.add_argument("--quiet", action="store_true", help="no progress bar")
-    ce.set_defaults(func=cmd_certify)
+    ce.set_defaults(func=cmd_certify, outputs={"output": MAP_FILE})
     cu = sub.add_parser("cusps", help="certified cusp points of a joint slice")
     cu.add_argument("--slice", default=None,
                     help="a joint slice NAME=VALUE of a 3-DOF mechanism (RPR-2PRR: "
                          "alpha2=VALUE, default alpha2=asin(1/6), the paper's; 3-RPR: "
                          "e.g. rho1=17); none for a 2-DOF mechanism")
     cu.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    cu.add_argument("--json", action="store_true")
+    cu.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mech_options(cu)
     cu.set_defaults(func=cmd_cusps)
     an = sub.add_parser("analyze", help="basic regions, uniqueness domains, the paper's claims")
@@ -605,7 +792,7 @@ def parser() -> argparse.ArgumentParser:
                     help="with --mechanism: a working mode to analyse (index into "
                          "'udom derive''s list; repeat for several; default all)")
     an.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    an.add_argument("--json", action="store_true")
+    an.add_argument("--json", action="store_true", help="one JSON object on stdout")
     an.add_argument("--quiet", action="store_true", help="no progress bar")
     mech_options(an)
     an.set_defaults(func=cmd_analyze)
@@ -616,12 +803,15 @@ def parser() -> argparse.ArgumentParser:
     tr.add_argument("--path", default=None,
                     help="'x,phi; x,phi; ...' (default: the paper's Fig. 10 path); for "
                          "another mechanism the two free pose variables, e.g. 'x,y; x,y'")
-    tr.add_argument("--depth", type=_depth, default=10)
+    tr.add_argument("--depth", type=_depth, default=10,
+                    help="depth of the fast map that locates the path's basic regions "
+                    "(default 10; the crossings are proved whatever the depth)")
     tr.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    tr.add_argument("--plot", help="workspace and joint panels to FILE.png")
-    tr.add_argument("--json", action="store_true")
+    tr.add_argument("--plot", help="workspace and joint panels to FILE.png (or .pdf, .svg)")
+    tr.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
     mech_options(tr, modes=True)
-    tr.set_defaults(func=cmd_trajectory)
+    tr.set_defaults(func=cmd_trajectory, outputs={"plot": PLOT_FILE})
     lp = sub.add_parser("loop", help="certified lift of a loop around a cusp point")
     lp.add_argument("--slice", default=None,
                     help="the joint slice: alpha2=VALUE for the RPR-2PRR (default "
@@ -629,21 +819,26 @@ def parser() -> argparse.ArgumentParser:
                          "e.g. rho1=17")
     lp.add_argument("--centre", help="the two free joints of the circle's centre, e.g. "
                                      "rho1,alpha3 (default: the first cusp of the slice)")
-    lp.add_argument("--radius", type=float, default=None)
+    lp.add_argument("--radius", type=_positive("--radius", "a length"), default=None,
+                    help="the circle's radius in the (rho1, alpha3) plane (default 0.1, "
+                    "or less than half the distance to the next cusp)")
     lp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png")
-    lp.add_argument("--json", action="store_true")
+    lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png "
+                    "(or .pdf, .svg)")
+    lp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mech_options(lp)
-    lp.set_defaults(func=cmd_loop)
-    fg = sub.add_parser("figures", help="write every figure of the paper, recomputed, as PNG")
-    fg.add_argument("-o", "--output", required=True, help="folder for NAME.png and NAME.md")
+    lp.set_defaults(func=cmd_loop, outputs={"plot": PLOT_FILE})
+    fg = sub.add_parser("figures", help="write every figure of the paper, recomputed, as PNG",
+                        epilog=_figure_names)
+    fg.add_argument("-o", "--output", required=True, help="folder for NAME.png and NAME.md "
+                    "(created if missing)")
     fg.add_argument("--depth", type=_depth, default=10, help="map depth (default 10)")
-    fg.add_argument("--only", help="comma-separated figure names")
+    fg.add_argument("--only", help="comma-separated figure names (listed below)")
     fg.add_argument("--quiet", action="store_true", help="no progress bar")
-    fg.set_defaults(func=cmd_figures)
+    fg.set_defaults(func=cmd_figures, outputs={"output": FOLDER})
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
     vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    vp.add_argument("--json", action="store_true")
+    vp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mech_options(vp)
     vp.set_defaults(func=cmd_verify_paper)
     return p
@@ -652,6 +847,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
+        _check_outputs(args)
         return args.func(args)
     except InputError as exc:
         sys.stderr.write(f"udom: error: {exc}\n")

@@ -50,6 +50,34 @@ def parse_path(text: str) -> np.ndarray:
     return np.array(pts)
 
 
+def check_path(points, slice_text: str = "y=0.5", geom: Geometry | None = None) -> np.ndarray:
+    """The path's points, refused (InputError) unless finite and inside the slice's domain.
+
+    The domain is the workspace box of :func:`octree.spaces.make_region`; phi
+    is periodic, so any value is taken modulo 2 pi, but a point beyond the
+    bounds of x lies outside every map and every proof of the path.
+    """
+    from .spaces import make_region
+    P = parse_path(points) if isinstance(points, str) else np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 2 or P.shape[0] < 2:
+        raise InputError("a path needs at least two points 'x,phi; x,phi'")
+    if not np.isfinite(P).all():
+        raise InputError("the path's coordinates must be finite numbers")
+    region = make_region("workspace", slice_text, geom or Geometry())
+    for d, name in enumerate(region.axes):
+        if region.periodic[d]:
+            continue
+        lo, hi = region.lo[d], region.hi[d]
+        bad = np.flatnonzero((P[:, d] < lo) | (P[:, d] > hi))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(f"path point {i + 1} ({P[i, 0]:g},{P[i, 1]:g}) lies outside the "
+                             f"workspace: {name} must lie in [{lo:g}, {hi:g}] "
+                             f"({', '.join(a for a, p in zip(region.axes, region.periodic) if p)}"
+                             " is periodic)")
+    return P
+
+
 def _slice_y(slice_text: str) -> tuple[str, float]:
     name, _, expr = (s.strip() for s in (slice_text or "").partition("="))
     if name != "y" or not expr:
@@ -108,8 +136,8 @@ def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None 
     proved.
     """
     geom = geom or Geometry()
-    P = parse_path(points) if isinstance(points, str) else np.asarray(points, dtype=float)
     expr, y = _slice_y(slice_text)
+    P = check_path(points, slice_text, geom)
     if analysis is None:
         analysis = analyze_map(build_map("workspace", slice_text, geom=geom, depth=depth))
     an = analysis
@@ -138,11 +166,18 @@ def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None 
         a3 = np.unwrap(q[:, 2])
         images.append({"mode": list(mode), "rho1": q[:, 0].tolist(), "alpha3": a3.tolist(),
                        "alpha2": float(q[0, 1])})
+        # where the path leaves this mode's reachable set its image is undefined
+        # (ik gives NaN): the angle swept is then undefined too, reported as None
+        whole = bool(np.isfinite(q).all())
         for k, c in enumerate(centres):
             if np.sign(c[1]) != mode[1]:
                 continue   # a cusp with sin alpha3 of the other sign is in another mode
             swept.append({"cusp": {"rho1": c[0], "alpha3": c[1], "index": k},
-                          "mode": list(mode), "degrees": swept_angle(q[:, 0], a3, c)})
+                          "mode": list(mode),
+                          "degrees": swept_angle(q[:, 0], a3, c) if whole else None,
+                          **({} if whole else {"why": "the path leaves the reachable "
+                                               "workspace, so its joint image is not a "
+                                               "curve"})})
     reasons = []
     ok_path = cert["certified"] and cert["reachable"]
     if not cert["reachable"]:
