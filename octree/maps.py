@@ -11,6 +11,7 @@ import numpy as np
 
 from certify.errors import InputError
 from certify.geometry import Geometry
+from certify.labels import decode
 
 from .spaces import Region, make_region
 
@@ -18,7 +19,7 @@ FORMAT = "udom-map"
 FORMAT_VERSION = 1
 
 
-@dataclass
+@dataclass(repr=False)
 class Map:
     """Leaves of an adaptive 2^n-tree over a :class:`~octree.spaces.Region`.
 
@@ -61,8 +62,20 @@ class Map:
     extra: dict = field(default_factory=dict)
     status: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        r = self.region
+        mech = self.extra.get("mechanism")
+        parts = [f"space={r.space_name!r}", f"slice={r.slice_text!r}",
+                 f"depth={self.depth}", f"leaves={self.n_leaves}"]
+        if mech is not None:
+            parts.insert(0, f"mechanism={mech!r}")
+        if self.status is not None:
+            parts.append("certified")
+        return f"{type(self).__name__}({', '.join(parts)})"
+
     @property
     def n_leaves(self) -> int:
+        """Number of leaves."""
         return int(self.level.shape[0])
 
     @property
@@ -83,10 +96,77 @@ class Map:
         return np.prod(r.hi - r.lo) / (2.0 ** (r.ndim * self.level.astype(np.float64)))
 
     def centres(self) -> np.ndarray:
+        """Centre of each leaf box, (L, n)."""
         lo, hi = self.box_bounds()
         return 0.5 * (lo + hi)
 
+    def label_at(self, point) -> dict:
+        """The label of the leaf holding a point, as ``udom regions`` lists it.
+
+        Parameters
+        ----------
+        point : sequence of float
+            Coordinates along the map's axes (``(x, phi)`` in the slice
+            ``y=0.5``, ``(rho1, alpha3)`` in a joint slice ``alpha2=...``), or
+            all the space's coordinates with the sliced one at the slice
+            value. Angles are wrapped into ``[-pi, pi)``.
+
+        Returns
+        -------
+        dict
+            The decoded label (:func:`certify.labels.decode`, or the
+            mechanism's decoding for a map of another mechanism) of the leaf,
+            read as the region listing reads it
+            (:func:`octree.regions.sampled_label`): a boundary leaf whose
+            samples agree takes their label, one with mixed samples gives
+            ``{"boundary": True}``.
+
+        Raises
+        ------
+        InputError
+            The point has the wrong number of coordinates, is off the slice,
+            or lies outside the map's domain.
+
+        Examples
+        --------
+        >>> from octree import build_map
+        >>> m = build_map("joint", "alpha2=asin(1/6)", depth=6)
+        >>> m.label_at((4.0, 1.0))["mode"]
+        [1, 1]
+        """
+        from .regions import locate, sampled_label   # regions imports this module
+
+        r = self.region
+        v = np.asarray(point, dtype=np.float64).ravel()
+        full = r.fixed.shape[0]
+        if v.size == r.ndim:
+            P = r.fixed.astype(np.float64).copy()
+            P[r.axis_index] = v
+        elif v.size == full:
+            P = v.copy()
+            off = [k for k in range(full) if k not in set(r.axis_index.tolist())]
+            for k in off:
+                if abs(P[k] - r.fixed[k]) > 1e-12 * max(1.0, abs(r.fixed[k])):
+                    raise InputError(f"the point is off the map's slice {r.slice_text}; "
+                                     f"give its {', '.join(r.axes)} only")
+        else:
+            raise InputError(f"a point of this map has {r.ndim} coordinates "
+                             f"({', '.join(r.axes)}), not {v.size}")
+        if not np.all(np.isfinite(v)):
+            raise InputError(f"the point {tuple(v.tolist())} has a non-finite coordinate")
+        leaf = int(locate(self, P[None, :])[0])
+        if leaf < 0:
+            dom = ", ".join(f"{a} in [{lo:g}, {hi:g}]" for a, lo, hi in zip(r.axes, r.lo, r.hi))
+            raise InputError(f"the point {tuple(P[r.axis_index].tolist())} lies outside "
+                             f"the map's domain ({dom})")
+        code = int(sampled_label(self)[leaf])
+        if self.extra.get("mechanism", "rpr2prr") != "rpr2prr":
+            from .generic import pipeline
+            return pipeline(self.geom.mechanism).decode(r.space, code)
+        return decode(r.space, code)
+
     def meta(self) -> dict:
+        """The file's metadata: format, space, slice, geometry, depths, timing."""
         r = self.region
         return {"format": FORMAT, "version": FORMAT_VERSION, "space": r.space_name,
                 "slice": r.slice_text, "geometry": self.geom.as_dict(),
@@ -140,11 +220,16 @@ class Map:
         (:func:`octree.generic.load_map` passes the one for any mechanism).
         """
         path = os.fspath(path)
+        how = "make one with 'udom map ... -o FILE.npz'"
+        if os.path.isfile(path) and not zipfile.is_zipfile(path):
+            # np.load would read any other file as a pickle and refuse it, naming
+            # its allow_pickle option: a hint a user must not follow here
+            raise InputError(f"cannot read {path} as a udom map: it is not an .npz archive "
+                             f"(or it is a truncated one); {how}")
         try:
             with np.load(path, allow_pickle=False) as data:
                 if "meta" not in data.files:
-                    raise InputError(f"{path} is not a udom map (no metadata); "
-                                     "make one with 'udom map ... -o FILE.npz'")
+                    raise InputError(f"{path} is not a udom map (no metadata); {how}")
                 meta = json.loads(str(data["meta"]))
                 arrays = {k: data[k] for k in ("level", "coords", "label", "proven", "seen")}
                 status = data["status"] if "status" in data.files else None
@@ -152,10 +237,17 @@ class Map:
             raise
         except FileNotFoundError:
             raise InputError(f"no such file: {path}")
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError,
+        except (OSError, KeyError, zipfile.BadZipFile, EOFError,
                 json.JSONDecodeError) as exc:
             raise InputError(f"cannot read {path} as a udom map ({type(exc).__name__}: "
                              f"{exc}); it may be truncated or not an .npz map")
+        except ValueError as exc:
+            if "pickle" not in str(exc):
+                raise InputError(f"cannot read {path} as a udom map ({exc}); it may be "
+                                 "truncated or not an .npz map")
+            # object arrays: numpy's message would point to its allow_pickle option
+            raise InputError(f"{path} is not a udom map (it holds Python objects, which "
+                             f"a map never does); {how}")
         if meta.get("format") != FORMAT:
             raise InputError(f"{path} is not a udom map (format {meta.get('format')!r})")
         if meta.get("version") != FORMAT_VERSION:
