@@ -103,7 +103,6 @@ class Geometry:
         Examples
         --------
         >>> from fractions import Fraction
-from functools import lru_cache
         >>> k = Geometry(a=0.1, b=0.2).enclosed
         >>> k.c[0] < Fraction(0.1) + Fraction(0.2) < k.c[1]
         True
