@@ -1,14 +1,14 @@
 """Certified maps: every leaf of a fast map proved, refuted or left undecided.
 
-Issue 3, item 4. For each leaf box ``B`` of a map (:class:`octree.maps.Map`,
-or anything with its attributes):
+For each leaf box ``B`` of a map (:class:`octree.maps.Map`, or anything with
+its attributes):
 
 1. :mod:`certify.boxes` proves signs over ``B`` with outward-rounded
    intervals: reachability and S_P, S_C (workspace), or the mode signs and
    eq. (11) (joint).
 2. Where the DKP discriminant is proved non-zero on ``B`` (workspace: S_P and
    S_C both non-zero on a reachable box, since disc = const (1+T^2)^k S_P^2 S_C,
-   model fact 3; joint: eq. 11 non-zero), the four roots of the DKP quartic
+   docs/model.md fact 3; joint: eq. 11 non-zero), the four roots of the DKP quartic
    stay simple on ``B``, so the number of real ones is constant on ``B`` (the
    discriminant of the binary quartic, so a root through ``phi = pi`` is no
    exception). Leaves proved so, sharing a face, form a connected closed set

@@ -219,7 +219,7 @@ def verify_paper(geom=None) -> list[Check]:
     checks.append(Check("det B = k * rho1 cos(alpha2) sin(alpha3)", "IV.B, S_s",
                         kb is not None, f"k = {kb} (paper: l2 l3 = {l2 * l3} up to sign)"))
 
-    # det A = -f'(phi) at the pose's own angle (MODEL: dkp_in_aspect = dkp / 2)
+    # det A = -f'(phi) at the pose's own angle (docs/model.md fact 6: dkp_in_aspect = dkp / 2)
     fprime = 2 * (x - a * c) * (a + b) * s - 2 * (y - a * s) * a * c
     checks.append(Check("det A = -df/dphi on the DKP circle", "eq. (10); our lemma",
                         (wp.det_a + fprime).is_zero(),
