@@ -164,10 +164,12 @@ class Interval:
     # --- queries -------------------------------------------------------------
     @property
     def lo(self) -> float:
+        """The lower end as stored (``+0.0`` for zero, NaN if empty; :attr:`inf` is IEEE's)."""
         return self._t[0]
 
     @property
     def hi(self) -> float:
+        """The upper end as stored (``+0.0`` for zero, NaN if empty; :attr:`sup` is IEEE's)."""
         return self._t[1]
 
     @property
@@ -185,15 +187,25 @@ class Interval:
         return self._t[1]
 
     def as_tuple(self) -> tuple:
+        """``(lo, hi)``, the pair the kernels of :mod:`certify.intervals` take.
+
+        Examples
+        --------
+        >>> Interval(1, 2).as_tuple()
+        (1.0, 2.0)
+        """
         return self._t
 
     def is_empty(self) -> bool:
+        """Whether this is the empty set (IEEE 1788 ``isEmpty``)."""
         return math.isnan(self._t[0])
 
     def is_entire(self) -> bool:
+        """Whether this is the whole real line (IEEE 1788 ``isEntire``)."""
         return self._t == ia.ENTIRE
 
     def is_bounded(self) -> bool:
+        """Whether both ends are finite (IEEE 1788 ``isCommonInterval``), or empty."""
         return self.is_empty() or (math.isfinite(self._t[0]) and math.isfinite(self._t[1]))
 
     def width(self) -> float:
@@ -274,6 +286,8 @@ class Interval:
 
     # --- comparisons: certain answers only ----------------------------------
     def __eq__(self, other) -> bool:
+        """Equality of sets (IEEE 1788 ``equal``): a number ``v`` equals only ``[v, v]``,
+        so never an interval when it is not a float (no float interval is ``{v}``)."""
         try:
             a1, a2, b1, b2 = _operand(other)
         except TypeError:
