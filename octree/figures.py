@@ -659,9 +659,13 @@ def write_all(outdir, depth=10, quiet=True, only=None, depth_3d=None) -> dict:
     ``depth`` is the depth of the 2D maps; ``spaces_3d`` maps its octrees at
     ``depth_3d`` (default ``min(depth - 3, 7)``, said in its title).
     """
+    names = [n for n in FIGURES if only is None or n in only]
+    if "spaces_3d" in names:
+        # refused before any figure is computed, not after the others
+        from .export import require
+        require("skimage.measure", "the figure spaces_3d")
     os.makedirs(outdir, exist_ok=True)
     done = {}
-    names = [n for n in FIGURES if only is None or n in only]
     bar = None
     if not quiet:
         if sys.stderr.isatty():
