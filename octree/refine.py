@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -26,7 +27,8 @@ from certify.labels import decode
 from certify.maps import CERTIFIED, certify_map, prover_for
 
 from .regions import components, label_regions
-from .subdivision import MAX_DEPTH, check_depth, children, label_leaves, progress
+from .subdivision import (CHUNK, MAX_DEPTH, Steps, _estimated_boxes, check_depth, children,
+                          label_leaves, progress)
 
 
 def _is_generic(m) -> bool:
@@ -77,7 +79,28 @@ def _split(m, targets, prover=None, label=None):
     return lev.astype(np.int8), coords, lab, prover.proven_bits(signs), seen, signs
 
 
-def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = True):
+class Refined(NamedTuple):
+    """What :func:`refine` returns; a named tuple, so ``out, cert, origin =
+    refine(m)`` unpacks as before.
+
+    Attributes
+    ----------
+    map : octree.maps.Map
+        The refined map, ``status`` set from the certificate.
+    certificate : certify.maps.Certificate
+        Its certificate.
+    origin : (L,) int64 array
+        For each leaf of ``map``, the index of the leaf of the input map it
+        lies in.
+    """
+
+    map: object
+    certificate: object
+    origin: np.ndarray
+
+
+def refine(m, *, levels: int = 4, budget_s: float | None = None,
+           quiet: bool = True) -> Refined:
     """Split undecided and boundary leaves until they are certified.
 
     Parameters
@@ -96,12 +119,15 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
 
     Returns
     -------
-    (Map, Certificate, origin) : the refined map (``status`` set), its
-    certificate and, for each of its leaves, the index of the leaf of ``m``
-    it lies in.
+    Refined
+        ``(map, certificate, origin)``: the refined map (``status`` set), its
+        certificate and, for each of its leaves, the index of the leaf of
+        ``m`` it lies in.
     """
     if levels < 0:
         raise InputError("--levels must be >= 0")
+    if budget_s is not None and not budget_s > 0:
+        raise InputError(f"--budget must be a number of seconds > 0, got {budget_s}")
     n = m.region.ndim
     top = m.depth + levels
     if top > MAX_DEPTH[n]:
@@ -120,9 +146,13 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
                       proven=np.where(relabel, prover.proven_bits(signs), m.proven)
                       .astype(m.proven.dtype), status=None)
     interrupted = False
-    bar = progress(levels, quiet, "refine")
+    # the bar counts leaves split (the work: each is proved on its 2^n children);
+    # the total is projected as in octree.subdivision (the open leaves lie on
+    # hypersurfaces, so each level splits about 2^(n-1) times the one before)
+    bar = None
+    done = 0
     try:
-        for _ in range(levels):
+        for k in range(levels):
             # split what the signs leave open; labelled uniform leaves wait for
             # the final certificate (their count is proved per component there)
             open_ = (cur.label < 0) | ~prover.uniform(signs)
@@ -130,7 +160,20 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
             if targets.size == 0 or (budget_s is not None
                                      and time.perf_counter() - t0 > budget_s):
                 break
-            lev, coords, lab, proven, seen, csigns = _split(cur, targets, prover, label)
+            if bar is None:
+                bar = progress(1, quiet, "refine", unit="leaf")
+            if bar is not None:
+                bar.total = _estimated_boxes(done, targets.size, levels - k, n)
+                bar.set_postfix(level=k + 1, leaves=cur.n_leaves, refresh=False)
+                bar.refresh()
+            parts = []
+            step = max(1, CHUNK >> n) if bar is not None else max(targets.size, 1)
+            for a in range(0, targets.size, step):
+                parts.append(_split(cur, targets[a:a + step], prover, label))
+                if bar is not None:
+                    bar.update(min(step, targets.size - a))
+            done += targets.size
+            lev, coords, lab, proven, seen, csigns = (np.concatenate(v) for v in zip(*parts))
             keep = np.ones(cur.n_leaves, dtype=bool)
             keep[targets] = False
             new_origin = np.concatenate([origin[keep], np.repeat(origin[targets], 2 ** n)])
@@ -143,21 +186,20 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None, quiet: bool = T
                           seen=np.concatenate([cur.seen[keep], seen]), status=None)
             # one statement, so that a Ctrl-C leaves the three consistent
             origin, signs, cur = new_origin, new_signs, new
-            if bar is not None:
-                bar.set_postfix(leaves=cur.n_leaves)
-                bar.update(1)
     except KeyboardInterrupt:
         # keep what is done: the map as it stands is certified below and returned
         interrupted = True
     finally:
         if bar is not None:
             bar.close()
-    cert = certify_map(cur, signs=signs, prover=prover_for(cur))
+    with Steps(1, quiet, "refine") as stage:
+        stage("certificate of the refined map")
+        cert = certify_map(cur, signs=signs, prover=prover_for(cur))
     cert.seconds = time.perf_counter() - t0
     out = replace(cur, status=cert.status,
                   extra=dict(cur.extra, refined_from_depth=m.depth, refine_levels=levels,
                              refine_interrupted=interrupted))
-    return out, cert, origin
+    return Refined(out, cert, origin)
 
 
 def region_report(m, cert, base=None, origin=None) -> list[dict]:

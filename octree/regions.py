@@ -10,6 +10,7 @@ rasterisation to the finest grid; components come from
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -66,7 +67,25 @@ class Component:
                 "leaves": self.leaves, "point": self.point, "bbox": self.bbox}
 
 
-def components(m: Map, key: np.ndarray, describe, graph=None):
+class Components(NamedTuple):
+    """Connected components of a map's leaves (:func:`components`).
+
+    A named tuple, so ``comp, regions = label_regions(m)`` unpacks as before.
+
+    Attributes
+    ----------
+    component : (L,) int64 array
+        The component (index into ``regions``) of each leaf, -1 for a leaf
+        that takes no part.
+    regions : list of Component
+        By decreasing measure; ``regions[i].id == i``.
+    """
+
+    component: np.ndarray
+    regions: list
+
+
+def components(m: Map, key: np.ndarray, describe, graph=None) -> Components:
     """Connected components of the leaves with equal ``key >= 0``.
 
     Parameters
@@ -81,8 +100,9 @@ def components(m: Map, key: np.ndarray, describe, graph=None):
 
     Returns
     -------
-    comp : (L,) int64, the component of each leaf (-1 outside)
-    regions : list of Component, by decreasing measure
+    Components
+        ``(component, regions)``: the component of each leaf (-1 outside)
+        and the components as :class:`Component`, by decreasing measure.
     """
     src, nb = graph if graph is not None else leaf_graph(m)
     key = np.asarray(key, dtype=np.int64)
@@ -105,22 +125,25 @@ def components(m: Map, key: np.ndarray, describe, graph=None):
     comp = np.full(L, -1, dtype=np.int64)
     comp[inside] = new_id[comp_in]
     idx = np.flatnonzero(inside)
-    # interior point: centre of the component's largest leaf
-    best = np.full(k, -1, dtype=np.int64)
+    # leaves sorted by component, largest leaf first: the first of each run is
+    # the component's interior point (centre of its largest leaf), and the
+    # runs give the bounding boxes in one reduceat, O(L log L) for any number
+    # of components (a loop over components would be O(k L))
     order = idx[np.lexsort((-meas[idx], comp[idx]))]
-    first = np.unique(comp[order], return_index=True)[1]
-    best[comp[order[first]]] = order[first]
+    first = np.flatnonzero(np.r_[True, np.diff(comp[order]) != 0]) if k else \
+        np.zeros(0, dtype=np.int64)
+    best = order[first]                     # component r = comp[best[r]] = r
+    bb_lo = np.minimum.reduceat(lo[order], first, axis=0) if k else lo[:0]
+    bb_hi = np.maximum.reduceat(hi[order], first, axis=0) if k else hi[:0]
     regions = []
     for r in range(k):
-        members = idx[comp[idx] == r]
         b = best[r]
         regions.append(Component(
             id=r, key=int(key[b]), label=describe(int(key[b])),
             measure=float(total[rank[r]]), leaves=int(count[rank[r]]),
             point=[float(v) for v in 0.5 * (lo[b] + hi[b])],
-            bbox=[[float(v) for v in lo[members].min(0)],
-                  [float(v) for v in hi[members].max(0)]]))
-    return comp, regions
+            bbox=[[float(v) for v in bb_lo[r]], [float(v) for v in bb_hi[r]]]))
+    return Components(comp, regions)
 
 
 def sampled_label(m: Map) -> np.ndarray:
@@ -140,13 +163,19 @@ def sampled_label(m: Map) -> np.ndarray:
     return np.where(m.label >= 0, m.label, np.where(agree, seen[:, 0], -1)).astype(np.int64)
 
 
-def label_regions(m: Map, graph=None):
-    """Components of leaves with one label (see :func:`sampled_label`)."""
+def label_regions(m: Map, graph=None) -> Components:
+    """Components of leaves with one label (see :func:`sampled_label`).
+
+    Returns
+    -------
+    Components
+        ``(component, regions)``, see :func:`components`.
+    """
     sp = m.region.space
     return components(m, sampled_label(m), lambda c: decode(sp, c), graph)
 
 
-def w_aspects(m: Map, graph=None):
+def w_aspects(m: Map, graph=None) -> Components:
     """W-aspects (section II.C): components of the reachable set with one sign of det A.
 
     A leaf belongs when reachability and the sign of S_P are proved on it,
@@ -161,7 +190,7 @@ def w_aspects(m: Map, graph=None):
                       graph)
 
 
-def q_aspects(m: Map, sign: int, graph=None):
+def q_aspects(m: Map, sign: int, graph=None) -> Components:
     """Q-aspects (section II.C) of one det A sign: per working mode, the joint
     points with at least one DKP solution of that sign.
 
