@@ -1,0 +1,139 @@
+"""The atlas on Dask: speed-up with 1 and 2 workers, cost per design, scheduler overhead.
+
+In one run, on this machine:
+
+* a cold start: a ``LocalCluster`` of N workers (one thread each) and its
+  first, warm-cache design (the worker imports udom and loads the Numba
+  kernels from the on-disk cache);
+* the scheduler's overhead per task: ``run_atlas`` over a grid of trivial
+  designs (a function returning a row at once), so everything but the design:
+  submit, schedule, run, return, the Parquet part files; and bare
+  ``client.submit`` of a no-op for comparison;
+* the RPR-2PRR atlas ``a x b`` (slice alpha2 = asin(1/6), workspace slice
+  y = 1/2, depth 6 by default) on 1 and on 2 workers: wall time, designs per
+  second, the mean time of a design inside its task, the speed-up.
+
+From these, the time of a 1000 x 1000 atlas on M machines of C cores:
+``1e6 * (design + overhead) / (M * C * efficiency)`` with the efficiency
+measured here (the 2-worker speed-up over 2), and a note on the scheduler's
+own throughput, which does not grow with the machines.
+
+Writes ``benchmarks/results/atlas.md`` and ``atlas.json``. ``--quick``: a 3 x 2
+grid at depth 4, 40 trivial tasks. The machine is shared: the load average
+is recorded beside the timings.
+"""
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+from certify.mechanism import load
+from octree.atlas import AtlasSpec, parse_vary, read_atlas, run_atlas
+
+
+def trivial(spec, values, *, numba_threads=None):
+    """A design that costs nothing: what is left of a task is the overhead."""
+    row = {n: float(values[n]) for n in spec.names}
+    row.update(status="ok", seconds=0.0, finished=time.time())
+    return row
+
+
+def noop(x):
+    return x
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--grid", default=None, help="the a x b grid, e.g. 6x4")
+    ap.add_argument("--depth", type=int, default=None)
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results"))
+    args = ap.parse_args()
+    import distributed
+    na, nb = (int(v) for v in (args.grid or ("3x2" if args.quick else "6x4")).split("x"))
+    depth = args.depth or (4 if args.quick else 6)
+    n_trivial = 40 if args.quick else 400
+    mech = load("rpr2prr")
+    spec = AtlasSpec(mech, parse_vary(f"a=1/2:3/2:{na},b=1/2:3/2:{nb}", mech),
+                     "alpha2=asin(1/6)", "y=0.5", depth)
+    tspec = AtlasSpec(mech, parse_vary(f"a=1/2:3/2:{n_trivial}", mech), "alpha2=asin(1/6)")
+    res = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                       "platform": platform.platform(),
+                       "load_average_start": os.getloadavg()},
+           "grid": [na, nb], "depth": depth, "runs": []}
+    tmp = Path(tempfile.mkdtemp(prefix="udom-bench-atlas-"))
+    for workers in (1, 2):
+        t = time.perf_counter()
+        with distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                      processes=True, dashboard_address=":0") as cluster, \
+                distributed.Client(cluster) as c:
+            start = time.perf_counter() - t
+            # warm: imports and kernels in every worker (one small design each)
+            warm = AtlasSpec(mech, parse_vary(f"a=1:2:{workers}", mech),
+                             "alpha2=asin(1/6)", "y=0.5", depth)
+            t = time.perf_counter()
+            run_atlas(warm, tmp / f"warm{workers}.parquet", client=c, quiet=True)
+            first = time.perf_counter() - t
+            # overhead: trivial designs through the whole machinery, and bare tasks
+            t = time.perf_counter()
+            run_atlas(tspec, tmp / f"trivial{workers}.parquet", client=c, quiet=True,
+                      design=trivial)
+            per_task = (time.perf_counter() - t) / n_trivial
+            t = time.perf_counter()
+            distributed.wait(c.map(noop, range(n_trivial), pure=False))
+            bare = (time.perf_counter() - t) / n_trivial
+            # the atlas
+            t = time.perf_counter()
+            run_atlas(spec, tmp / f"atlas{workers}.parquet", client=c, quiet=True)
+            wall = time.perf_counter() - t
+        rows = read_atlas(tmp / f"atlas{workers}.parquet").to_pylist()
+        inside = sum(r["seconds"] for r in rows) / len(rows)
+        res["runs"].append({"workers": workers, "cluster_start_s": start,
+                            "first_designs_s": first, "overhead_per_task_s": per_task,
+                            "bare_task_s": bare, "designs": len(rows), "wall_s": wall,
+                            "designs_per_s": len(rows) / wall, "design_s": inside,
+                            "statuses": sorted({r["status"] for r in rows}),
+                            "load_average": os.getloadavg()})
+    r1, r2 = res["runs"]
+    speedup = r1["wall_s"] / r2["wall_s"]
+    eff = speedup / 2
+    design = r1["design_s"]
+    over = r1["overhead_per_task_s"]
+    est = {}
+    for machines, cores in ((1, 2), (1, 32), (10, 32), (100, 32)):
+        workers = machines * cores
+        secs = 1e6 * (design + over) / (workers * min(eff, 1.0))
+        est[f"{machines}x{cores}"] = secs
+    res.update(speedup=speedup, efficiency=eff, estimate_1000x1000_s=est)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "atlas.json").write_text(json.dumps(res, indent=1))
+    lines = ["# The atlas on Dask (benchmarks/bench_atlas.py)", "",
+             f"RPR-2PRR, grid {na} x {nb} of (a, b) in [1/2, 3/2]^2, slice alpha2 = asin(1/6), "
+             f"workspace slice y = 1/2, depth {depth}; {os.cpu_count()} cores, shared with "
+             f"other jobs (load average {res['machine']['load_average_start'][0]:.1f} at the "
+             "start): timings are under load.", "",
+             "| workers | cluster start (s) | first design per worker (s) | overhead per task "
+             "(ms) | bare task (ms) | designs | wall (s) | designs/s | design inside its task "
+             "(s) | load avg |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in res["runs"]:
+        lines.append(f"| {r['workers']} | {r['cluster_start_s']:.1f} | "
+                     f"{r['first_designs_s']:.1f} | {1e3 * r['overhead_per_task_s']:.1f} | "
+                     f"{1e3 * r['bare_task_s']:.1f} | {r['designs']} | {r['wall_s']:.1f} | "
+                     f"{r['designs_per_s']:.2f} | {r['design_s']:.2f} | "
+                     f"{r['load_average'][0]:.1f} |")
+    lines += ["", f"Speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {eff:.2f}).", "",
+              "A 1000 x 1000 atlas, 1e6 x (design + overhead) / (workers x efficiency), "
+              f"with design = {design:.2f} s and overhead = {1e3 * over:.1f} ms:", "",
+              "| machines x cores | hours |", "|---|---|"]
+    for k, s in est.items():
+        lines.append(f"| {k} | {s / 3600:.1f} |")
+    (out / "atlas.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
