@@ -32,7 +32,7 @@ from certify.paper import verify_paper
 from .domains import analyze_map
 from .loop import lift_loop
 from .model import ik
-from .plot import (CUSP, LINES, _meanings, aspect_meaning, colour, draw_boxes,
+from .plot import (CUSP, LINES, SCHEME, _meanings, aspect_meaning, colour, draw_boxes,
                    draw_map, figure, halo, legend_under, line_handle, map_handles,
                    mark_modes, mark_serial_joint, patch, plot_loop, plot_trajectory, save,
                    slice_words)
@@ -469,7 +469,8 @@ def fig_certificate(depth=10, geom=None, refine_levels=2):
         if space == "joint":
             handles += mark_serial_joint(ax)
             mark_modes(ax, _slice_value(sl))
-        legend_under(ax, handles + map_handles(rm))
+        legend_under(ax, handles + [h for h in map_handles(rm)
+                                    if h.get_label() != SCHEME["boundary"][1]])
         table.append({"quantity": f"{space}: leaves / certified / straddle / undecided / "
                       "contradicted", "paper": "-",
                       "ours": f"{s['leaves']} / {s['certified']} / {s['straddle']} / "
@@ -572,28 +573,30 @@ def fig_3d(depth=10, geom=None, depth_3d=None, grid=64):
     js = surfaces(jm, {"2": lambda c: jf(c)["dkp"] == 2, "4": lambda c: jf(c)["dkp"] == 4},
                   n=n, smooth=0.6)
     ax = fig.add_subplot(2, 5, 4, projection="3d")
-    draw_surfaces(ax, ws, {"pos": ("det A > 0", 0.55), "neg": ("det A < 0", 0.55)})
+    draw_surfaces(ax, {k: v for k, v in ws.items() if k == "pos"}, {"pos": ("det A > 0", 1.0)})
     _box3d(ax, wm)
-    ax.set_title("cf. Fig. 6: the two W-aspects (surfaces)", fontsize=9)
+    ax.set_title("cf. Fig. 6: the W-aspect det A > 0", fontsize=9)
     ax = fig.add_subplot(2, 5, 5, projection="3d")
+    draw_surfaces(ax, {k: v for k, v in ws.items() if k == "neg"}, {"neg": ("det A < 0", 1.0)})
+    _box3d(ax, wm)
+    ax.set_title("cf. Fig. 6: the W-aspect det A < 0", fontsize=9)
+    ax = fig.add_subplot(2, 5, 9, projection="3d")
     draw_surfaces(ax, ws4, {"pos4": ("det A > 0, more DKP", 1.0),
                             "neg4": ("det A < 0, more DKP", 1.0)})
     _box3d(ax, wm)
-    ax.set_title("the basic regions with 4 DKP solutions", fontsize=9)
-    ax = fig.add_subplot(2, 5, 9, projection="3d")
-    draw_surfaces(ax, js, {"2": ("2 DKP", 0.35), "4": ("4 DKP", 1.0)})
+    ax.set_title("workspace: the basic regions with 4 DKP solutions", fontsize=9)
+    ax = fig.add_subplot(2, 5, 10, projection="3d")
+    draw_surfaces(ax, js, {"2": ("2 DKP", 0.45), "4": ("4 DKP", 1.0)})
     _box3d(ax, jm)
     ax.set_title("joint points with " + " and ".join(
         {"2": "2 DKP solutions (translucent)", "4": "4 DKP solutions"}[k] for k in js)
         + ("" if "4" in js else "\n(no sample with 4 at this depth)"), fontsize=9)
-    lax = fig.add_subplot(2, 5, 10)
-    lax.axis("off")
     keys = ["det A > 0", "det A < 0", "det A > 0, more DKP", "det A < 0, more DKP",
             "unreachable", "boundary", "no DKP", "2 DKP", "4 DKP"]
     words = {"det A > 0, more DKP": "det A > 0, 4 DKP solutions",
              "det A < 0, more DKP": "det A < 0, 4 DKP solutions"}
-    lax.legend(handles=[patch(k, words.get(k)) for k in keys], loc="center", fontsize=9,
-               frameon=False)
+    fig.legend(handles=[patch(k, words.get(k)) for k in keys], loc="upper center",
+               bbox_to_anchor=(0.5, 0.0), ncol=5, fontsize=9, frameon=False)
     fig.suptitle(f"3D workspace (top) and joint space (bottom), octrees of {said} "
                  f"({wm.n_leaves} and {jm.n_leaves} leaves); surfaces by marching cubes "
                  f"on a {n}^3 grid", fontsize=11)

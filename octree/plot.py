@@ -61,8 +61,6 @@ SCHEME = {
 LINES = {"serial": OKABE_ITO["vermillion"], "parallel": OKABE_ITO["blue"],
          "characteristic": OKABE_ITO["bluish green"], "path": OKABE_ITO["black"]}
 CUSP = dict(marker="*", color=OKABE_ITO["yellow"], mec="black", mew=0.8)
-# meanings kept for the record of older callers: a plain list of the palette
-PALETTE = list(OKABE_ITO.values())[:-1]
 
 
 def colour(meaning: str) -> str:
@@ -136,11 +134,6 @@ def _meanings(m: Map, describe=None) -> dict:
         d = decode(sp, c) if describe is None else describe(int(c))
         out[int(c)] = (field_meaning(sp, d), fields_text(d, sp))
     return out
-
-
-def _colours(m: Map, describe=None) -> dict:
-    """code -> colour of the codes of a map (:data:`SCHEME`)."""
-    return {c: colour(k) for c, (k, _) in _meanings(m, describe).items()}
 
 
 def slice_words(text: str | None) -> str:
@@ -235,12 +228,12 @@ def map_handles(m: Map, describe=None) -> list:
     return out
 
 
-def mark_serial_joint(ax, rho_lo=0.0, lw=2.4) -> list:
+def mark_serial_joint(ax, rho_lo=0.0, lw=2.4, alpha3=(-math.pi, 0.0, math.pi)) -> list:
     """The RPR-2PRR's serial singularities in a joint slice (rho1, alpha3):
-    ``sin alpha3 = 0`` (alpha3 = 0, +-pi) and ``rho1 = 0``, drawn on top and
-    not clipped, so that those on the axes' edges are seen."""
+    ``sin alpha3 = 0`` (the values ``alpha3`` shown) and ``rho1 = 0``, drawn on
+    top and not clipped, so that those on the axes' edges are seen."""
     kw = dict(color=LINES["serial"], lw=lw, zorder=6, clip_on=False, solid_capstyle="butt")
-    for v in (-math.pi, 0.0, math.pi):
+    for v in alpha3:
         ax.axhline(v, **kw)
     if rho_lo <= 0.0:
         ax.axvline(0.0, **kw)
