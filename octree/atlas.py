@@ -48,6 +48,7 @@ same design always has the same key, also when a grid is refined on resume
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import sys
@@ -55,6 +56,7 @@ import time
 import uuid
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
+from functools import lru_cache
 from itertools import product
 from pathlib import Path
 
@@ -149,9 +151,14 @@ def parse_vary(text: str, mech: Mechanism, fixed=()) -> tuple:
     return tuple(axes)
 
 
+@lru_cache(maxsize=1)
+def _paper_equations() -> tuple:
+    return load(DEFAULT).equations
+
+
 def _is_paper_robot(mech: Mechanism) -> bool:
     """The RPR-2PRR (whatever its parameters): its cusps have a dedicated search."""
-    return mech.name == DEFAULT and mech.equations == load(DEFAULT).equations
+    return mech.name == DEFAULT and mech.equations == _paper_equations()
 
 
 @dataclass(frozen=True)
@@ -189,10 +196,15 @@ class AtlasSpec:
     def names(self) -> tuple:
         return tuple(a.name for a in self.axes)
 
-    def designs(self) -> list:
-        """Every design of the grid, ``{name: Fraction}``, the last axis fastest."""
-        return [dict(zip(self.names, vals))
-                for vals in product(*(a.values() for a in self.axes))]
+    @property
+    def size(self) -> int:
+        return math.prod(a.count for a in self.axes)
+
+    def designs(self):
+        """Every design of the grid, ``{name: Fraction}``, the last axis fastest
+        (an iterator: a million designs are never held at once)."""
+        return (dict(zip(self.names, vals))
+                for vals in product(*(a.values() for a in self.axes)))
 
     def settings(self) -> dict:
         """What must agree for two runs to share a file (the grid need not)."""
@@ -552,15 +564,16 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
     done = set()
     if old is not None:
         done = set(zip(*(read_atlas(path).column(n).to_pylist() for n in spec.names)))
-    grid = spec.designs()
-    todo = [v for v in grid if key_of(v, spec.names) not in done]
+    resumed = sum(key_of(v, spec.names) in done for v in spec.designs()) if done else 0
+    todo = (v for v in spec.designs() if key_of(v, spec.names) not in done)
+    computed = 0
     sch = schema(spec)
     # what travels to the workers: the mechanism's fields only (its cached
     # derived views hold python-flint contexts, which do not pickle)
     wire = replace(spec, mechanism=replace(spec.mechanism))
     buf = _Buffer(path, sch, flush_rows, flush_seconds)
     n_workers = 0
-    if todo:
+    if resumed < spec.size:
         from tqdm.auto import tqdm
         with ExitStack() as stack:
             c = _connect(client, scheduler, workers, stack)
@@ -569,7 +582,7 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
             # a bounded window of tasks: a million futures at once would cost
             # the scheduler memory and time before the first result comes back
             window = max(4, 3 * threads)
-            it = iter(todo)
+            it = todo
             pending = {}
 
             def submit(v):
@@ -578,7 +591,7 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
                 return f
 
             ac = as_completed([submit(v) for _, v in zip(range(window), it)])
-            bar = tqdm(total=len(grid), initial=len(grid) - len(todo), unit="design",
+            bar = tqdm(total=spec.size, initial=resumed, unit="design",
                        file=sys.stderr, disable=quiet, smoothing=0.1)
             try:
                 for fut in ac:
@@ -590,6 +603,7 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
                         row.update(status="error", message=_one_line(exc),
                                    finished=time.time())
                     buf.add(row)
+                    computed += 1
                     bar.update(1)
                     nxt = next(it, None)
                     if nxt is not None:
@@ -597,12 +611,12 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
             finally:
                 buf.flush()      # what finished is kept, also on Ctrl-C
                 bar.close()
-    if old is not None or buf.parts:
+    if parts_dir(path).is_dir():
         _compact(path)
     t = read_atlas(path)
     statuses = t.column("status").to_pylist()
-    return {"file": str(path), "designs": t.num_rows, "grid": len(grid),
-            "computed": len(todo), "resumed": len(grid) - len(todo),
+    return {"file": str(path), "designs": t.num_rows, "grid": spec.size,
+            "computed": computed, "resumed": resumed,
             "by_status": {s: statuses.count(s) for s in ("ok", "undecided", "error")},
             "seconds": time.perf_counter() - t0, "workers": n_workers}
 
