@@ -350,6 +350,10 @@ def _workspace(spec: AtlasSpec, mech: Mechanism) -> dict:
 def schema(spec: AtlasSpec):
     """The atlas's Arrow schema, with the settings in its metadata.
 
+    ``max_dkp`` and ``dkp_measure`` come from the fast map of the joint slice
+    at the atlas's depth: a region narrower than its leaves is missed, so
+    ``max_dkp`` is a lower bound that can grow with the depth (at a = b = 1
+    the 4-solution region of the paper's Fig. 7 appears at depth 6, not 5).
     Per working mode lists (``w_aspects``, ``basic_regions``,
     ``uniqueness_domains``) follow the derivation's order of working modes
     (``udom derive``); they are null without a workspace slice.
@@ -663,7 +667,7 @@ def _edges(v):
 
 
 def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
-               title: str | None = None) -> None:
+               title: str | None = None, box=None) -> None:
     """Draw an atlas: the design line or plane coloured by ``column``.
 
     One colour per value (Okabe-Ito, colour-blind safe), black lines on the
@@ -676,6 +680,13 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
     atlas : path or pyarrow.Table
     out : str or Path
         PNG file.
+    column : str
+        A whole-number column; a per-working-mode list is drawn by its
+        largest entry.
+    mark : dict, optional
+        A design to mark, ``{name: value}``.
+    box : ((x0, x1), (y0, y1)), optional
+        A dashed rectangle (a sub-range of the plane, e.g. another atlas's).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -688,8 +699,10 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
     settings = json.loads(t.schema.metadata[META_KEY])
     names = settings["vary"]
     cols = {n: np.asarray(t.column(n).to_numpy(), dtype=float) for n in names}
-    val = np.array([np.nan if v is None else v for v in t.column(column).to_pylist()],
-                   dtype=float)
+    # a per-working-mode list (w_aspects, uniqueness_domains) is drawn by its largest
+    # entry
+    val = np.array([np.nan if v is None else (max(v) if isinstance(v, list) else v)
+                    for v in t.column(column).to_pylist()], dtype=float)
     status = np.array(t.column("status").to_pylist())
     xs = np.unique(cols[names[0]])
     ys = np.unique(cols[names[1]]) if len(names) == 2 else np.array([0.0])
@@ -710,8 +723,13 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
     ex, ey = _edges(xs), _edges(ys)
     two_d = len(names) == 2
     fig, ax = plt.subplots(figsize=(6.4, 5.6) if two_d else (7.5, 2.6))
+    # thin white edges show the designs; the thick black ones the changes of value
     ax.pcolormesh(ex, ey, np.ma.masked_invalid(idx), cmap=cmap, norm=norm,
-                  edgecolors="face", linewidth=0)
+                  edgecolors="white", linewidth=0.3 if xs.size * ys.size < 2500 else 0)
+    if box is not None:
+        (x0, x1), (y0, y1) = box
+        ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--",
+                                   lw=1.2, edgecolor="k"))
     for (j, i) in zip(*np.nonzero(S == "undecided")):
         ax.add_patch(plt.Rectangle((ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j],
                                    fill=False, hatch="///", edgecolor="k", lw=0))
