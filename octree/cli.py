@@ -69,8 +69,9 @@ def check_output(path: str, kind: str, option: str = "-o") -> None:
     path : str
         The path the user gave.
     kind : ``MAP_FILE`` (a ``.npz`` map), ``PLOT_FILE`` (a picture in a format
-        matplotlib writes: .png, .pdf, .svg, ...) or ``FOLDER`` (created if
-        missing, inside an existing folder).
+        matplotlib writes: .png, .pdf, .svg, ...), ``FOLDER`` (created if
+        missing, inside an existing folder), or an extension such as
+        ``".parquet"`` for a file of another writer.
     option : str
         The option's name, for the message.
 
@@ -94,6 +95,9 @@ def check_output(path: str, kind: str, option: str = "-o") -> None:
     ext = os.path.splitext(full)[1].lower().lstrip(".")
     if kind == MAP_FILE and ext != "npz":
         raise InputError(f"{what}: a map is saved as .npz; use e.g. {option} map.npz")
+    if kind.startswith(".") and ext != kind[1:].lower():
+        raise InputError(f"{what}: this output is written as {kind}; use e.g. "
+                         f"{option} out{kind}")
     # the usual formats need no import of matplotlib (half a second)
     if kind == PLOT_FILE and ext not in ("png", "pdf", "svg"):
         formats = _plot_formats()
@@ -115,12 +119,19 @@ def _check_outputs(args) -> None:
             check_output(value, kind, option)
 
 
-def _summary(m, seconds=None) -> dict:
+def _summary(m, seconds=None, quiet=True) -> dict:
     from .regions import label_regions, leaf_graph, q_aspects, w_aspects
+    from .subdivision import Steps
     from certify.boxes import WORKSPACE
 
-    graph = leaf_graph(m)
-    _, regs = label_regions(m, graph)
+    with Steps(3, quiet, "regions") as step:
+        step("leaf graph")
+        graph = leaf_graph(m)
+        step("label regions")
+        regs = label_regions(m, graph).regions
+        step("aspects")
+        aspects = (w_aspects(m, graph).regions if m.region.space == WORKSPACE
+                   else q_aspects(m, 1, graph).regions + q_aspects(m, -1, graph).regions)
     out = {"mechanism": "rpr2prr", "space": m.region.space_name,
            "axes": list(m.region.axes),
            "slice": m.region.slice_text, "geometry": m.geom.as_dict(),
@@ -129,12 +140,28 @@ def _summary(m, seconds=None) -> dict:
            "boundary_measure": float(m.measures()[m.boundary].sum()),
            "seconds": m.seconds if seconds is None else seconds,
            "regions": [r.as_dict() for r in regs]}
-    if m.region.space == WORKSPACE:
-        out["w_aspects"] = [r.as_dict() for r in w_aspects(m, graph)[1]]
-    else:
-        out["q_aspects"] = [r.as_dict() for r in q_aspects(m, 1, graph)[1]
-                            + q_aspects(m, -1, graph)[1]]
+    key = "w_aspects" if m.region.space == WORKSPACE else "q_aspects"
+    out[key] = [r.as_dict() for r in aspects]
     return out, regs
+
+
+def _announce(args, *kernels: str) -> None:
+    """"compiling kernels (once)" on stderr when the Numba cache of these
+    kernels (``"module:name"``, entry kernels the command always calls) is cold;
+    see :func:`octree.subdivision.kernels_cold`."""
+    import importlib
+    from .subdivision import announce_compile
+    found = []
+    for k in kernels:
+        mod, _, name = k.partition(":")
+        found.append(getattr(importlib.import_module(mod), name))
+    announce_compile(found, getattr(args, "quiet", False))
+
+
+def _steps(args, total: int, desc: str):
+    """Progress of a command's steps on a terminal (:class:`octree.subdivision.Steps`)."""
+    from .subdivision import Steps
+    return Steps(total, getattr(args, "quiet", False), desc)
 
 
 def _table(summary) -> str:
@@ -217,7 +244,7 @@ def cmd_map(args) -> int:
                   min_depth=args.min_depth, quiet=args.quiet)
     if args.output:
         m.save(args.output)
-    summary, regs = _summary(m)
+    summary, regs = _summary(m, quiet=args.quiet)
     summary["total_seconds"] = time.perf_counter() - t0
     if args.plot:
         from .plot import plot_map
@@ -331,7 +358,7 @@ def cmd_regions(args) -> int:
             plot_map(m, args.plot, None, describe=lambda c: pipe.decode(m.region.space, c))
         print(json.dumps(summary) if args.json else _table(summary))
         return 0
-    summary, regs = _summary(m)
+    summary, regs = _summary(m, quiet=args.quiet)
     if args.plot:
         from .plot import plot_map
         plot_map(m, args.plot, regs)
@@ -348,6 +375,8 @@ def cmd_certify(args) -> int:
         if value is not None and not args.refine:
             raise InputError(f"{opt} limits --refine; add --refine or drop {opt}")
     m = load_map(args.file)        # the mechanism and its working mode come with the map
+    _announce(args, "certify.generic_maps:_leaf_proofs" if getattr(m.geom, "mechanism", None)
+              else "certify.maps:_leaf_signs")
     if args.refine:
         out, cert, origin = refine(m, levels=4 if args.levels is None else args.levels,
                                    budget_s=args.budget, quiet=args.quiet)
@@ -355,13 +384,17 @@ def cmd_certify(args) -> int:
             sys.stderr.write("udom: interrupted; the leaves refined so far are certified"
                              + (f" and saved to {args.output}\n" if args.output else "\n"))
     else:
-        cert = certify_map(m)
+        with _steps(args, 1, "certify") as step:
+            step(f"leaf proofs and certificate of {m.n_leaves} leaves")
+            cert = certify_map(m)
         out, origin = m, None
         out.status = cert.status
     summary = {"file": args.file, "space": m.region.space_name, "slice": m.region.slice_text,
                "depth": out.depth, "refined": bool(args.refine)}
     summary.update(cert.summary(out))
-    summary["regions"] = region_report(out, cert, m, origin)
+    with _steps(args, 1, "certify") as step:
+        step("certified components per region")
+        summary["regions"] = region_report(out, cert, m, origin)
     if args.output:
         out.save(args.output)
         summary["output"] = args.output
@@ -395,7 +428,9 @@ def cmd_verify_paper(args) -> int:
     from certify.geometry import Geometry
     _paper_only(args, "verify-paper")
 
-    checks = verify_paper(Geometry.parse(args.geometry))
+    with _steps(args, 1, "verify-paper") as step:
+        step("exact checks of the paper's polynomials")
+        checks = verify_paper(Geometry.parse(args.geometry))
     failed = any(c.passed is False for c in checks)
     if args.json:
         print(json.dumps({"checks": checks_json(checks), "passed": not failed}))
@@ -410,12 +445,18 @@ def cmd_cusps(args) -> int:
     mech = _mechanism(args)
     if mech is None:
         from certify.cusps import find_cusps
-        out = find_cusps(args.slice or PAPER_JOINT_SLICE, Geometry.parse(args.geometry))
+        geom = Geometry.parse(args.geometry)
+        _announce(args, "certify.cusps:_prune")
+        with _steps(args, 1, "cusps") as step:
+            step("branch and prune, Krawczyk proofs")
+            out = find_cusps(args.slice or PAPER_JOINT_SLICE, geom)
         names = ("rho1", "alpha2", "alpha3", "x", "y", "phi")
     else:
         from certify.triple import find_cusps, parse_slice
         parse_slice(mech, args.slice)        # one-line errors before any computation
-        out = find_cusps(mech, args.slice)
+        with _steps(args, 1, "cusps") as step:
+            step("branch and prune, Krawczyk proofs")
+            out = find_cusps(mech, args.slice)
         names = tuple(v.name for v in mech.joints + mech.pose)
     if args.json:
         print(json.dumps(out))
@@ -498,11 +539,15 @@ def cmd_trajectory(args) -> int:
     args.path = args.path or FIG10_PATH
     geom = Geometry.parse(args.geometry)
     pts = check_path(args.path, args.slice, geom)    # before the map is built
-    an = analyze_map(build_map("workspace", args.slice, geom=geom, depth=args.depth,
-                               quiet=args.quiet))
-    out = analyze_trajectory(pts, args.slice, geom, analysis=an)
-    if args.plot:
-        plot_trajectory(out, an, args.plot, geom)
+    m = build_map("workspace", args.slice, geom=geom, depth=args.depth, quiet=args.quiet)
+    with _steps(args, 3 if args.plot else 2, "trajectory") as step:
+        step("basic regions and uniqueness domains")
+        an = analyze_map(m)
+        step("path certificate, joint images")
+        out = analyze_trajectory(pts, args.slice, geom, analysis=an)
+        if args.plot:
+            step("figure")
+            plot_trajectory(out, an, args.plot, geom)
     public = {k: v for k, v in out.items() if not k.startswith("_")}
     if args.json:
         print(json.dumps(public))
@@ -543,9 +588,13 @@ def cmd_loop(args) -> int:
     centre = None
     if args.centre:
         centre = _parse_centre(args.centre, ("rho1", "alpha3"))
-    out = lift_loop(args.slice, geom, centre=centre, radius=args.radius)
-    if args.plot and out.get("certified"):
-        plot_loop(out, args.plot, geom)
+    _announce(args, "certify.cusps:_prune", "certify.lift:_newton")
+    with _steps(args, 2 if args.plot else 1, "loop") as step:
+        step("cusps, lift and its certificate")
+        out = lift_loop(args.slice, geom, centre=centre, radius=args.radius)
+        if args.plot and out.get("certified"):
+            step("figure")
+            plot_loop(out, args.plot, geom)
     return _print_loop(args, out, "(rho1, alpha3) = "
                        f"({out['centre'][0]:.6f}, {out['centre'][1]:.6f})")
 
@@ -651,7 +700,9 @@ def _loop_mechanism(args, mech) -> int:
     if args.centre:
         free = [v.name for v in mech.joints if v.name != args.slice.split("=")[0].strip()]
         centre = _parse_centre(args.centre, free)
-    out = lift_loop_mechanism(mech, args.slice, centre=centre, radius=args.radius)
+    with _steps(args, 1, "loop") as step:
+        step("cusps, lift and its certificate")
+        out = lift_loop_mechanism(mech, args.slice, centre=centre, radius=args.radius)
     return _print_loop(args, out, f"{mech.name} {out['centre']}")
 
 
@@ -664,6 +715,7 @@ def cmd_figures(args) -> int:
         bad = [v for v in only if v not in FIGURES]
         if bad:
             raise InputError(f"unknown figure(s) {bad}; choose from {', '.join(FIGURES)}")
+    _announce(args, "octree.labels:_classify")
     done = write_all(args.output, depth=args.depth, quiet=args.quiet, only=only)
     for name, path in done.items():
         print(f"{name}: {path}")
@@ -778,6 +830,7 @@ def parser() -> argparse.ArgumentParser:
                          "e.g. rho1=17); none for a 2-DOF mechanism")
     cu.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     cu.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    cu.add_argument("--quiet", action="store_true", help="no progress display")
     mech_options(cu)
     cu.set_defaults(func=cmd_cusps)
     an = sub.add_parser("analyze", help="basic regions, uniqueness domains, the paper's claims")
@@ -826,6 +879,7 @@ def parser() -> argparse.ArgumentParser:
     lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png "
                     "(or .pdf, .svg)")
     lp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    lp.add_argument("--quiet", action="store_true", help="no progress display")
     mech_options(lp)
     lp.set_defaults(func=cmd_loop, outputs={"plot": PLOT_FILE})
     fg = sub.add_parser("figures", help="write every figure of the paper, recomputed, as PNG",
@@ -839,8 +893,11 @@ def parser() -> argparse.ArgumentParser:
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
     vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
     vp.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    vp.add_argument("--quiet", action="store_true", help="no progress display")
     mech_options(vp)
     vp.set_defaults(func=cmd_verify_paper)
+    from .atlas import add_parser as _add_atlas
+    _add_atlas(sub)
     return p
 
 

@@ -61,12 +61,116 @@ def check_depth(ndim: int, depth: int, min_depth: int) -> None:
                          "--depth")
 
 
-def progress(total, quiet, desc):
-    """A tqdm bar of ``total`` levels on stderr, or None (quiet, or not a terminal)."""
+#: boxes classified per kernel call while a progress bar is shown: the bar moves
+#: within a level (the last levels hold most of the work), and a call of 2**16
+#: boxes still fills both cores
+CHUNK = 1 << 16
+
+
+def progress(total, quiet, desc, unit="level"):
+    """A tqdm bar of ``total`` units on stderr, or None (quiet, or not a terminal)."""
     if quiet or not sys.stderr.isatty():
         return None
     from tqdm import tqdm
-    return tqdm(total=total, desc=desc, unit="level", file=sys.stderr, leave=False)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
+                unit_scale=unit != "level", dynamic_ncols=True)
+
+
+class Steps:
+    """Progress of a few named steps on a terminal, e.g. the region building
+    after a map (leaf graph, regions, aspects), which has no finer measure.
+
+    Use as ``with Steps(3, quiet, "regions") as step: step("leaf graph"); ...``:
+    each call starts a step (and ends the one before). The line shows the step's name and a
+    clock that a thread refreshes twice a second (the steps are single
+    library calls that report nothing while they run); it appears only when
+    the steps last longer than half a second, and never when ``quiet`` or
+    when stderr is not a terminal.
+    """
+
+    def __init__(self, total: int, quiet: bool, desc: str):
+        self.total, self.quiet, self.desc = total, quiet, desc
+        self.bar = None
+
+    def __enter__(self):
+        import threading
+        if not self.quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+            # no rate or ETA: the steps differ too much in length for one
+            self.bar = tqdm(total=self.total, desc=self.desc, file=sys.stderr, leave=False,
+                            delay=0.5, dynamic_ncols=True,
+                            bar_format="{desc}: step {n_fmt}/{total_fmt}{postfix} "
+                                       "[{elapsed}]")
+            self._stop = threading.Event()
+            self._tick = threading.Thread(target=self._refresh, daemon=True)
+            self._tick.start()
+        return self
+
+    def _refresh(self):
+        while not self._stop.wait(0.5):
+            self.bar.refresh()
+
+    def __call__(self, name: str) -> None:
+        if self.bar is None:
+            return
+        # n counts the step now running: "step 1/3, leaf graph"
+        self.bar.set_postfix_str(name, refresh=False)
+        self.bar.update(1)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self._stop.set()
+            self._tick.join()
+            self.bar.close()
+        return False
+
+
+def kernels_cold(*dispatchers) -> bool:
+    """Whether calling these Numba kernels will compile one first.
+
+    A kernel is warm when it is compiled in this process (``signatures``) or
+    its cache index is on disk (``cache=True``, :mod:`certify.jit`): Numba
+    loads the machine code from the cache then, in well under a second. The
+    index file is the cheapest sign (no compile, no unpickling); it misses
+    only a call with argument types the cache does not hold, which the
+    kernels here never see (their types are fixed). The path comes from
+    Numba's ``_cache`` attribute: with another Numba that lacks it, say
+    "warm" rather than guess.
+    """
+    for d in dispatchers:
+        if getattr(d, "signatures", None):
+            continue
+        try:
+            index = d._cache._cache_file._index_path
+        except AttributeError:
+            continue
+        if not os.path.exists(index):
+            return True
+    return False
+
+
+_announced = False
+
+
+def announce_compile(dispatchers, quiet: bool) -> None:
+    """Say on stderr, once per process, that kernels compile now (cold cache)."""
+    global _announced
+    if not quiet and not _announced and kernels_cold(*dispatchers):
+        _announced = True
+        sys.stderr.write("udom: compiling kernels (once; later runs load them from the "
+                         "cache)...\n")
+        sys.stderr.flush()
+
+
+def _estimated_boxes(done: int, next_boxes: int, levels_left: int, n: int) -> int:
+    """Boxes a subdivision will classify in all: those done, and a projection.
+
+    Past the first levels only the boxes on the boundary (a hypersurface) are
+    split, so each level holds about ``2**(n - 1)`` times the boxes of the
+    one above (``next_boxes`` is the level about to be classified).
+    """
+    r = 2 ** (n - 1)
+    return done + next_boxes * sum(r ** k for k in range(max(levels_left, 0)))
 
 
 def children(coords) -> np.ndarray:
@@ -114,11 +218,28 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
     boxes = np.zeros((1, n), dtype=np.int64)
     out = {k: [] for k in ("level", "coords", "label", "proven", "seen")}
     k_seen = 2 ** n + 1
-    bar = progress(depth + 1, quiet, desc)
+    # the bar counts boxes classified, the unit of work (the time per box is
+    # about constant): counting levels would sit near the end for most of the
+    # run, since the deepest levels hold most of the boxes
+    # The bar starts after level 0 (one box): the first kernel call loads the
+    # kernels from the cache (or compiles them) and would spoil the rate and ETA.
+    show = not quiet and sys.stderr.isatty()
+    bar = None
+    done, total = 0, _estimated_boxes(0, 1, depth + 1, n)
     try:
         for level in range(depth + 1):
             m = boxes.shape[0]
-            proven = classify(boxes, level)
+            if show and bar is None and level > 0:
+                bar = progress(total, False, desc, unit="box")
+                bar.update(done)
+            if bar is None:
+                proven = classify(boxes, level)
+            else:
+                proven = np.empty(m, dtype=np.uint8)
+                for a in range(0, m, CHUNK):
+                    proven[a:a + CHUNK] = classify(boxes[a:a + CHUNK], level)
+                    bar.update(min(CHUNK, m - a))
+            done += m
             uniform = proven == full
             leaf = uniform if level >= min_depth else np.zeros(m, dtype=bool)
             if level == depth:
@@ -132,9 +253,10 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
                 out["proven"].append(proven[leaf])
                 out["seen"].append(seen)
             split = boxes[~leaf]
+            total = _estimated_boxes(done, split.shape[0] * 2 ** n, depth - level, n)
             if bar is not None:
-                bar.set_postfix(boxes=m, refine=split.shape[0])
-                bar.update(1)
+                bar.total = total
+                bar.set_postfix(level=level, leaves=sum(len(v) for v in out["level"]))
             if split.shape[0] == 0:
                 break
             need = split.shape[0] * 2 ** n * BYTES_PER_BOX
@@ -181,6 +303,7 @@ def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: in
     check_depth(n, depth, min_depth)
     bank = slice_bank(region.space, region.slice_text, geom)
     g = geom.as_array()
+    announce_compile((_classify, _centre_codes, _sample), quiet)
 
     def classify(boxes, level):
         proven = np.empty(boxes.shape[0], dtype=np.uint8)
