@@ -225,17 +225,22 @@ def cmd_map(args) -> int:
         pipe.region(args.space, args.slice)       # bad slices fail before any work
         pipe.branches(args.mode)
         t0 = time.perf_counter()
+        _announce(args, "octree.generic:_classify", "octree.generic:_codes")
         m = pipe.build_map(args.space, args.slice, depth=args.depth,
                            min_depth=args.min_depth, mode=args.mode, quiet=args.quiet)
         if args.output:
             m.save(args.output)
-        summary = pipe.summary(m)
+        with _steps(args, 1, "regions") as step:
+            step("regions and aspects")
+            summary = pipe.summary(m)
         summary["total_seconds"] = time.perf_counter() - t0
         if args.plot:
             from .plot import plot_map
-            plot_map(m, args.plot, None, title=f"{mech.name} {args.space}"
-                     + (f", {args.slice}" if args.slice else ""),
-                     describe=lambda c: pipe.decode(m.region.space, c))
+            with _steps(args, 1, "plot") as step:
+                step(f"drawing {args.plot}")
+                plot_map(m, args.plot, None, title=f"{mech.name} {args.space}"
+                         + (f", {args.slice}" if args.slice else ""),
+                         describe=lambda c: pipe.decode(m.region.space, c))
         print(json.dumps(summary) if args.json else _table(summary))
         return 0
     geom = Geometry.parse(args.geometry)
@@ -248,7 +253,9 @@ def cmd_map(args) -> int:
     summary["total_seconds"] = time.perf_counter() - t0
     if args.plot:
         from .plot import plot_map
-        plot_map(m, args.plot, regs)
+        with _steps(args, 1, "plot") as step:
+            step(f"drawing {args.plot}")
+            plot_map(m, args.plot, regs)
     print(json.dumps(summary) if args.json else _table(summary))
     return 0
 
@@ -352,16 +359,23 @@ def cmd_regions(args) -> int:
     if not isinstance(m, Map) or m.extra.get("mechanism", "rpr2prr") != "rpr2prr":
         from .generic import pipeline
         pipe = pipeline(m.geom.mechanism)
-        summary = pipe.summary(m)
+        with _steps(args, 1, "regions") as step:
+            step("regions and aspects")
+            summary = pipe.summary(m)
         if args.plot:
             from .plot import plot_map
-            plot_map(m, args.plot, None, describe=lambda c: pipe.decode(m.region.space, c))
+            with _steps(args, 1, "plot") as step:
+                step(f"drawing {args.plot}")
+                plot_map(m, args.plot, None,
+                         describe=lambda c: pipe.decode(m.region.space, c))
         print(json.dumps(summary) if args.json else _table(summary))
         return 0
     summary, regs = _summary(m, quiet=args.quiet)
     if args.plot:
         from .plot import plot_map
-        plot_map(m, args.plot, regs)
+        with _steps(args, 1, "plot") as step:
+            step(f"drawing {args.plot}")
+            plot_map(m, args.plot, regs)
     print(json.dumps(summary) if args.json else _table(summary))
     return 0
 
@@ -514,15 +528,20 @@ def cmd_analyze(args) -> int:
         if args.geometry:
             raise InputError("--geometry is the RPR-2PRR's; give a mechanism's "
                              "parameters with --param")
-        out = analyze_mechanism(mech, args.slice, depth=args.depth, modes=args.mode,
-                                quiet=args.quiet)
+        with _steps(args, 1, "analyze") as step:
+            step("maps, basic regions and uniqueness domains per working mode")
+            out = analyze_mechanism(mech, args.slice, depth=args.depth, modes=args.mode,
+                                    quiet=args.quiet)
         print(json.dumps(out, default=_jsonable) if args.json else text_mechanism(out))
         return 0
     if args.mode is not None:
         raise InputError("--mode is for --mechanism: the RPR-2PRR's analysis holds "
                          "for its four working modes at once")
-    out = analyze(args.slice, depth=args.depth, geom=Geometry.parse(args.geometry),
-                  quiet=args.quiet)
+    geom = Geometry.parse(args.geometry)
+    _announce(args, "octree.labels:_classify")
+    with _steps(args, 1, "analyze") as step:
+        step("map, basic regions, uniqueness domains, cusps, the paper's claims")
+        out = analyze(args.slice, depth=args.depth, geom=geom, quiet=args.quiet)
     print(json.dumps(out) if args.json else text(out))
     return 0
 
@@ -595,6 +614,9 @@ def cmd_loop(args) -> int:
         if args.plot and out.get("certified"):
             step("figure")
             plot_loop(out, args.plot, geom)
+    if args.plot and not out.get("certified"):
+        sys.stderr.write(f"udom: no figure written to {args.plot}: the figure shows a "
+                         "certified lift, and there is none\n")
     return _print_loop(args, out, "(rho1, alpha3) = "
                        f"({out['centre'][0]:.6f}, {out['centre'][1]:.6f})")
 
