@@ -381,13 +381,12 @@ def cmd_regions(args) -> int:
 
 
 def cmd_certify(args) -> int:
-    from certify.maps import certify_map
-    from .generic import load_map
-    from .refine import refine, region_report
-
     for opt, value in (("--levels", args.levels), ("--budget", args.budget)):
         if value is not None and not args.refine:
             raise InputError(f"{opt} limits --refine; add --refine or drop {opt}")
+    from certify.maps import certify_map
+    from .generic import load_map
+    from .refine import refine, region_report
     m = load_map(args.file)        # the mechanism and its working mode come with the map
     _announce(args, "certify.generic_maps:_leaf_proofs" if getattr(m.geom, "mechanism", None)
               else "certify.maps:_leaf_signs")
@@ -595,9 +594,7 @@ def cmd_trajectory(args) -> int:
 
 
 def cmd_loop(args) -> int:
-    from .loop import lift_loop
     from certify.geometry import Geometry
-    from .trajectory import plot_loop
     mech = _mechanism(args)
     if mech is not None:
         return _loop_mechanism(args, mech)
@@ -607,6 +604,8 @@ def cmd_loop(args) -> int:
     centre = None
     if args.centre:
         centre = _parse_centre(args.centre, ("rho1", "alpha3"))
+    from .loop import lift_loop          # after the checks: the kernels' modules are slow
+    from .trajectory import plot_loop    # to import (Numba, flint)
     _announce(args, "certify.cusps:_prune", "certify.lift:_newton")
     with _steps(args, 2 if args.plot else 1, "loop") as step:
         step("cusps, lift and its certificate")
