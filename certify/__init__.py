@@ -15,7 +15,7 @@ The entry points, importable from here (``from certify import certify_map``):
 * :func:`verify_paper`: the paper's printed polynomials checked exactly
   against their derivation (``udom verify-paper``, docs/model.md);
 * :func:`load` (a :class:`Mechanism`: built-in name or ``.toml`` file) and
-  :func:`derive` (its exact :class:`Derivation`);
+  :func:`derive_mechanism` (its exact :class:`Derivation`; :func:`certify.derive.derive`);
 * :class:`Geometry` (the RPR-2PRR's p = (l2, l3, a, b)), :func:`parse_value`
   (safe expressions such as ``pi-asin(1/6)``), :class:`InputError`.
 
@@ -57,7 +57,7 @@ _EXPORTS = {
     "InputError": ".errors.InputError", "Geometry": ".geometry.Geometry",
     "parse_value": ".expressions.parse_value",
     "Mechanism": ".mechanism.Mechanism", "load": ".mechanism.load",
-    "derive": ".derive.derive", "Derivation": ".derive.Derivation",
+    "derive_mechanism": ".derive.derive", "Derivation": ".derive.Derivation",
     "certify_map": ".maps.certify_map", "Certificate": ".maps.Certificate",
     "MechanismProver": ".generic_maps.MechanismProver",
     "find_cusps": ".triple.find_cusps", "find_cusps_rpr2prr": ".cusps.find_cusps",

@@ -5,31 +5,18 @@ with it Numba, SciPy or python-flint, is imported the first time the name is
 used (``certify.certify_map``, ``from octree import build_map``), not when the
 package is.
 
-Two public functions share their name with a submodule: ``certify.derive`` and
-``octree.refine``. Python binds a submodule to its parent's attribute when the
-submodule is first imported, which would turn ``certify.derive`` into the module
-after any ``from certify.derive import ...``; :func:`attach` keeps the function
-under the name. The modules stay importable as usual
-(``from certify.derive import discriminant_factors``); only
-``import certify.derive as d`` gives the function (it reads the attribute).
+A public name never equals a submodule's name (the derivation is exported as
+``derive_mechanism``, refinement as ``refine_map``): the import system binds a
+submodule to its parent's attribute on first import, so a function under a
+submodule's name would turn into the module. The rejected alternative, a
+package class that refuses that binding, made ``import octree.refine as r``
+and ``mock.patch("octree.refine.X")`` reach the function instead of the module.
 """
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
-import types
-
-
-class _Package(types.ModuleType):
-    """A package whose public functions keep the names of same-named submodules."""
-
-    def __setattr__(self, name, value):
-        # the import system's binding of a submodule (importlib._bootstrap) is
-        # skipped for a name that is a public function of the package
-        if isinstance(value, types.ModuleType) and name in self.__dict__.get(
-                "_lazy_exports", {}):
-            return
-        super().__setattr__(name, value)
 
 
 def attach(package: str, exports: dict[str, str]):
@@ -48,8 +35,9 @@ def attach(package: str, exports: dict[str, str]):
     (__getattr__, __dir__) : the package's module-level hooks (PEP 562).
     """
     module = sys.modules[package]
-    module.__class__ = _Package
-    module.__dict__["_lazy_exports"] = dict(exports)
+    clash = [n for n in exports if importlib.util.find_spec(f"{package}.{n}") is not None]
+    if clash:
+        raise ImportError(f"{package}: public names {clash} are also submodules")
 
     def __getattr__(name):
         where = exports.get(name)

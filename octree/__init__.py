@@ -7,7 +7,7 @@ The entry points, importable from here (``from octree import build_map``):
   file of any mechanism): subdivide a space or a slice and label its leaves;
 * :func:`label_regions`, :func:`w_aspects`, :func:`q_aspects`: connected
   regions of a map; :meth:`Map.label_at` the label at a point;
-* :func:`refine`: split the leaves the certifier leaves open and certify the
+* :func:`refine_map` (:func:`octree.refine.refine`): split the leaves the certifier leaves open and certify the
   result (``udom certify --refine``);
 * :func:`analyze_map` (basic regions and uniqueness domains of a map),
   :func:`analyze` and :func:`analyze_mechanism` (``udom analyze``),
@@ -57,7 +57,7 @@ _EXPORTS = {
     "dkp": ".model.dkp", "ik": ".model.ik", "point_labels": ".labels.point_labels",
     "label_regions": ".regions.label_regions", "q_aspects": ".regions.q_aspects",
     "w_aspects": ".regions.w_aspects",
-    "refine": ".refine.refine", "pipeline": ".generic.pipeline",
+    "refine_map": ".refine.refine", "pipeline": ".generic.pipeline",
     "analyze_map": ".domains.analyze_map", "analyze": ".report.analyze",
     "analyze_mechanism": ".report.analyze_mechanism",
     "analyze_trajectory": ".trajectory.analyze_trajectory",

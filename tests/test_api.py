@@ -1,6 +1,5 @@
 """The public API: the names of ``certify`` and ``octree``, their lazy import, and
 the conveniences of :class:`octree.maps.Map` (``label_at``, ``repr``, ``load``'s messages)."""
-import importlib
 import inspect
 import subprocess
 import sys
@@ -43,7 +42,7 @@ def test_every_public_name_resolves_and_is_documented(pkg):
 def test_entry_points_are_the_modules_functions():
     from certify import cusps, generic_maps, maps, paper, paths, triple
     from octree import generic, regions, subdivision
-    refine = importlib.import_module("octree.refine")   # `from octree import refine`: the function
+    from octree import refine
     assert certify.certify_map is maps.certify_map
     assert certify.MechanismProver is generic_maps.MechanismProver
     assert certify.find_cusps is triple.find_cusps
@@ -53,7 +52,8 @@ def test_entry_points_are_the_modules_functions():
     assert octree.build_map is subdivision.build_map
     assert octree.label_regions is regions.label_regions
     assert octree.pipeline is generic.pipeline
-    assert octree.refine is refine.refine
+    assert octree.refine_map is refine.refine
+    assert certify.derive_mechanism is certify.derive.derive
 
 
 def test_importing_the_packages_loads_no_kernels():
@@ -63,17 +63,18 @@ def test_importing_the_packages_loads_no_kernels():
     assert out.strip() == "[]"
 
 
-def test_functions_keep_the_names_of_their_modules():
-    # certify.derive and octree.refine are functions even when their modules are
-    # imported first (the import system binds a submodule to its parent's attribute)
+def test_no_public_name_is_a_submodule():
+    # the import system binds a submodule to its parent's attribute: a public
+    # function under a submodule's name would turn into the module
     out = _run("from certify.derive import discriminant_factors\n"
-               "from octree.refine import region_report\n"
-               "import sys, certify, octree, certify.derive\n"
-               "print(certify.derive.__module__, octree.refine.__module__, "
-               "type(sys.modules['certify.derive']).__name__)\n"
-               "from certify import derive\n"
-               "print(derive(certify.load('fivebar')).mechanism.name)")
-    assert out.split() == ["certify.derive", "octree.refine", "module", "fivebar"]
+               "import certify, octree, octree.refine as r, certify.derive as d\n"
+               "print(type(r).__name__, type(d).__name__, type(certify.derive).__name__)\n"
+               "print(certify.derive_mechanism(certify.load('fivebar')).mechanism.name)")
+    assert out.split() == ["module", "module", "module", "fivebar"]
+    import pkgutil
+    for pkg in (certify, octree):
+        subs = {m.name for m in pkgutil.iter_modules(pkg.__path__)}
+        assert not subs & set(pkg.__all__), pkg.__name__
 
 
 def test_certify_names_do_not_import_octree():
