@@ -667,7 +667,8 @@ def _edges(v):
 
 
 def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
-               title: str | None = None, box=None) -> None:
+               title: str | None = None, box=None, points=None,
+               points_label: str = "refined boundary") -> None:
     """Draw an atlas: the design line or plane coloured by ``column``.
 
     One colour per value (Okabe-Ito, colour-blind safe), black lines on the
@@ -687,6 +688,8 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
         A design to mark, ``{name: value}``.
     box : ((x0, x1), (y0, y1)), optional
         A dashed rectangle (a sub-range of the plane, e.g. another atlas's).
+    points : sequence of (x, y), optional
+        Designs to dot, e.g. the brackets of :func:`refine_boundary`.
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -769,6 +772,11 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
         h, = ax.plot([mx], [my], marker="*", ms=16, mfc="white", mec="k", ls="",
                      label="paper's geometry " + ", ".join(f"{n}={float(mark[n]):g}"
                                                          for n in names))
+        handles.append(h)
+    if points:
+        px, py = zip(*points)
+        h, = ax.plot(px, py, "o", ms=4, mfc="k", mec="white", mew=0.6, ls="",
+                     label=points_label)
         handles.append(h)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
               fontsize=8, frameon=False)
