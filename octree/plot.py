@@ -196,8 +196,9 @@ def line_handle(colour_, text, **kw):
     return Line2D([], [], color=colour_, label=text, **kw)
 
 
-def legend_under(ax, handles, ncol=2, offset=0.11) -> None:
-    """One legend under the axes (outside them, so that it covers no data).
+def legend_under(ax, handles, ncol=2, offset=0.11, right=False) -> None:
+    """One legend under the axes (right of them with ``right``): outside them,
+    so that it covers no data.
 
     Handles with the same text are shown once. The legend is an artist of its
     own: a later ``ax.legend()`` does not replace it.
@@ -207,8 +208,9 @@ def legend_under(ax, handles, ncol=2, offset=0.11) -> None:
     for h in handles:
         seen.setdefault(h.get_label(), h)
     hs = list(seen.values())
-    ax.add_artist(Legend(ax, hs, list(seen), fontsize=8, frameon=False, ncol=ncol,
-                         loc="upper center", bbox_to_anchor=(0.5, -offset)))
+    where = (dict(loc="upper left", bbox_to_anchor=(1.04, 1.0), ncol=1) if right else
+             dict(loc="upper center", bbox_to_anchor=(0.5, -offset), ncol=ncol))
+    ax.add_artist(Legend(ax, hs, list(seen), fontsize=8, frameon=False, **where))
 
 
 def halo(lw=1.6):
@@ -479,27 +481,39 @@ def plot_trajectory(result: dict, analysis, path=None, geom=None, depth: int = 9
     save(fig, path)
 
 
-def plot_loop(result: dict, path=None, geom=None, depth: int = 9, zoom: float = 3.0):
-    """A loop in a joint slice, a zoom on it, and its certified lift in the workspace.
+def _zoom_box(ax, box, label="zoom"):
+    """Mark on ``ax`` the rectangle ``(x0, x1, y0, y1)`` that another panel zooms on."""
+    from matplotlib.patches import Rectangle
+    x0, x1, y0, y1 = box
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="black", lw=1.2,
+                           zorder=9))
+    ax.annotate(label, (x1, y1), xytext=(3, 3), textcoords="offset points", fontsize=8,
+                zorder=9)
 
-    The loop (radius ``r``, 0.1 by default) is small beside the slice: the
-    middle panel shows the square of half-side ``zoom * r`` around its centre
-    (marked on the left panel). The lift is drawn with phi unwrapped
-    (:func:`draw_periodic_path`), so that it can be followed across
-    phi = +-pi. Saved to ``path`` (PNG), or returned when ``path`` is None.
+
+def plot_loop(result: dict, path=None, geom=None, depth: int = 9, zoom: float = 3.0):
+    """A loop in a joint slice and its certified lift in the workspace, each with a zoom.
+
+    Top, the joint slice and, right of it, the square of half-side
+    ``zoom * r`` around the loop's centre (the loop's radius ``r`` is 0.1 by
+    default: it would hide under its markers). Bottom, the workspace slice
+    holding the lift and a zoom on the lift. The lift is drawn with phi
+    unwrapped (:func:`draw_periodic_path`): where it passes phi = -pi (or pi)
+    the axis goes on past it and the map is drawn again there, so the lift is
+    one unbroken line that can be followed. Arrowheads give the direction.
+    Saved to ``path`` (PNG), or returned when ``path`` is None.
     """
     from certify.geometry import Geometry
-    from matplotlib.patches import Rectangle
     from .subdivision import build_map
     geom = geom or Geometry()
-    fig, (a1, az, a2) = figure(1, 3, figsize=(20, 8), dpi=100,
-                               gridspec_kw=dict(width_ratios=[1, 0.8, 1]))
+    fig, axes = figure(2, 2, figsize=(15, 14), dpi=100)
+    (a1, az), (a2, a2z) = axes
     jm = build_map("joint", result["slice"], geom=geom, depth=depth)
     p = result["path"]
     rc, ac = result["centre"]
     h = zoom * result["radius"]
     start = result["joint_start"]
-    hj = None
+    hj = hs = None
     for ax in (a1, az):
         hj = draw_map(ax, jm, alpha=0.85, legend=False, modes=ax is a1)
         hs = mark_serial_joint(ax)
@@ -509,39 +523,47 @@ def plot_loop(result: dict, path=None, geom=None, depth: int = 9, zoom: float = 
     az.set_xlim(rc - h, rc + h)
     az.set_ylim(ac - h, ac + h)
     _arrows(az, np.array(p["rho1"]), np.array(p["alpha3"]), LINES["path"], n=4)
-    az.set_aspect("equal", adjustable="box")
-    a1.add_patch(Rectangle((rc - h, ac - h), 2 * h, 2 * h, fill=False, ec="black", lw=1.2,
-                           zorder=9))
-    a1.annotate("zoom", (rc + h, ac + h), xytext=(4, 4), textcoords="offset points",
-                fontsize=8, zorder=9)
+    _zoom_box(a1, (rc - h, rc + h, ac - h, ac + h))
     common = [line_handle(LINES["path"], "joint loop", lw=1.6),
               line_handle("white", "start = end joint point", marker="o", mec="black",
                           ls="none", ms=6),
               line_handle(CUSP["color"], "centre (a certified cusp)", ms=10, ls="none",
                           **{k: v for k, v in CUSP.items() if k != "color"})]
-    legend_under(a1, common + hs + hj, ncol=2)
+    legend_under(az, common + hs + hj, right=True)
     a1.set_title(f"joint space, {slice_words(result['slice'])}", fontsize=10)
     az.set_title(f"zoom: the loop of radius {result['radius']:g} around "
                  f"({rc:.4g}, {ac:.4g})", fontsize=10)
     y = result["start_pose"][1]
-    # the workspace slice holding the lift: y = l2 sin(alpha2), the slice text of the joint side
     a2text = result["slice"].split("=", 1)[1].strip()
     wm = build_map("workspace", f"y={y!r}", geom=geom, depth=depth)
-    hw = draw_map(a2, wm, alpha=0.85, legend=False)
+    x = np.asarray(p["x"], dtype=np.float64)
     u = _unwrapped(p["phi"])
-    draw_periodic_path(a2, wm, p["x"], p["phi"], alpha=0.85, color=LINES["path"], lw=2)
-    a2.plot(p["x"][0], u[0], "o", color="white", mec="black", ms=8, zorder=9)
-    a2.plot(p["x"][-1], u[-1], "s", color="white", mec="black", ms=8, zorder=9)
+    hw = None
+    for ax in (a2, a2z):
+        hw = draw_map(ax, wm, alpha=0.85, legend=False)
+        draw_periodic_path(ax, wm, x, p["phi"], alpha=0.85, color=LINES["path"], lw=2)
+        ax.plot(x[0], u[0], "o", color="white", mec="black", ms=8, zorder=9)
+        ax.plot(x[-1], u[-1], "s", color="white", mec="black", ms=8, zorder=9)
+    mx = max(0.15, 0.15 * np.ptp(x))
+    my = max(0.15, 0.15 * np.ptp(u))
+    box = (x.min() - mx, x.max() + mx, u.min() - my, u.max() + my)
+    a2z.set_xlim(*box[:2])
+    a2z.set_ylim(*box[2:])
+    _zoom_box(a2, box)
     hl = [line_handle(LINES["path"], "the lift (phi unwrapped)", lw=2),
           line_handle("white", "start pose", marker="o", mec="black", ls="none", ms=8),
           line_handle("white", "end pose", marker="s", mec="black", ls="none", ms=8)]
-    if a2.get_ylim()[0] < wm.region.lo[1] or a2.get_ylim()[1] > wm.region.hi[1]:
-        hl.append(line_handle("0.2", "phi = +-pi: the map repeats past it", ls="--", lw=1))
-    legend_under(a2, hl + hw, ncol=2)
+    lo_y, hi_y = a2.get_ylim()
+    if lo_y < wm.region.lo[1] or hi_y > wm.region.hi[1]:
+        hl.append(line_handle("0.2", "phi = +-pi: the map goes on past it (periodic)",
+                              ls="--", lw=1))
+    legend_under(a2z, hl + hw, right=True)
     sign = result.get("det_a_sign")
     a2.set_title(f"workspace, y = l2 sin({a2text}) = {y:.6g}: the lift"
                  + (f" (det A {'> 0' if sign > 0 else '< 0'} all along)" if sign else ""),
                  fontsize=10)
+    a2z.set_title("zoom: the lift, from the start pose (circle) to the end pose (square)",
+                  fontsize=10)
     what = ("changes assembly mode" if result["assembly_mode_changed"]
             else "returns to its start pose")
     fig.suptitle(f"Certified lift {what}" if result["certified"] else "Lift not certified",
