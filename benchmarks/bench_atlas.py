@@ -14,9 +14,10 @@ In one run, on this machine:
   second, the mean time of a design inside its task, the speed-up.
 
 From these, the time of a 1000 x 1000 atlas on M machines of C cores:
-``1e6 * (design + overhead) / (M * C * efficiency)`` with the efficiency
-measured here (the 2-worker speed-up over 2), and a note on the scheduler's
-own throughput, which does not grow with the machines.
+``max(1e6 * design / (M * C * efficiency), 1e6 * burst)``, with the efficiency
+measured here (the 2-worker speed-up over 2) and ``burst`` the cost per task
+of trivial tasks submitted all at once: the client and the scheduler handle
+tasks one after another, a floor that does not shrink with more machines.
 
 Writes ``benchmarks/results/atlas.md`` and ``atlas.json``. ``--quick``: a 3 x 2
 grid at depth 4, 40 trivial tasks. The machine is shared: the load average
@@ -85,6 +86,13 @@ def main():
             t = time.perf_counter()
             distributed.wait(c.map(noop, range(n_trivial), pure=False))
             bare = (time.perf_counter() - t) / n_trivial
+            # throughput without a window: submitted one by one, all in flight (the
+            # client's and the scheduler's cost per task, which bounds a big cluster)
+            t = time.perf_counter()
+            fs = [c.submit(noop, i, pure=False) for i in range(4 * n_trivial)]
+            submit = (time.perf_counter() - t) / len(fs)
+            distributed.wait(fs)
+            burst = (time.perf_counter() - t) / len(fs)
             # the atlas
             t = time.perf_counter()
             run_atlas(spec, tmp / f"atlas{workers}.parquet", client=c, quiet=True)
@@ -93,7 +101,8 @@ def main():
         inside = sum(r["seconds"] for r in rows) / len(rows)
         res["runs"].append({"workers": workers, "cluster_start_s": start,
                             "first_designs_s": first, "overhead_per_task_s": per_task,
-                            "bare_task_s": bare, "designs": len(rows), "wall_s": wall,
+                            "bare_task_s": bare, "submit_s": submit, "burst_task_s": burst,
+                            "designs": len(rows), "wall_s": wall,
                             "designs_per_s": len(rows) / wall, "design_s": inside,
                             "statuses": sorted({r["status"] for r in rows}),
                             "load_average": os.getloadavg()})
@@ -101,13 +110,16 @@ def main():
     speedup = r1["wall_s"] / r2["wall_s"]
     eff = speedup / 2
     design = r1["design_s"]
-    over = r1["overhead_per_task_s"]
+    # the client and scheduler handle tasks one after another: however many
+    # workers, a million tasks take at least a million burst costs
+    floor = 1e6 * max(r["burst_task_s"] for r in res["runs"])
     est = {}
     for machines, cores in ((1, 2), (1, 32), (10, 32), (100, 32)):
         workers = machines * cores
-        secs = 1e6 * (design + over) / (workers * min(eff, 1.0))
-        est[f"{machines}x{cores}"] = secs
-    res.update(speedup=speedup, efficiency=eff, estimate_1000x1000_s=est)
+        secs = 1e6 * design / (workers * min(eff, 1.0))
+        est[f"{machines}x{cores}"] = max(secs, floor)
+    res.update(speedup=speedup, efficiency=eff, estimate_1000x1000_s=est,
+               scheduler_floor_s=floor)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "atlas.json").write_text(json.dumps(res, indent=1))
@@ -117,17 +129,20 @@ def main():
              f"other jobs (load average {res['machine']['load_average_start'][0]:.1f} at the "
              "start): timings are under load.", "",
              "| workers | cluster start (s) | first design per worker (s) | overhead per task "
-             "(ms) | bare task (ms) | designs | wall (s) | designs/s | design inside its task "
-             "(s) | load avg |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "(ms) | bare task (ms) | submit (ms) | burst task (ms) | designs | wall (s) | "
+             "designs/s | design inside its task (s) | load avg |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["runs"]:
         lines.append(f"| {r['workers']} | {r['cluster_start_s']:.1f} | "
                      f"{r['first_designs_s']:.1f} | {1e3 * r['overhead_per_task_s']:.1f} | "
-                     f"{1e3 * r['bare_task_s']:.1f} | {r['designs']} | {r['wall_s']:.1f} | "
+                     f"{1e3 * r['bare_task_s']:.1f} | {1e3 * r['submit_s']:.2f} | "
+                     f"{1e3 * r['burst_task_s']:.2f} | {r['designs']} | {r['wall_s']:.1f} | "
                      f"{r['designs_per_s']:.2f} | {r['design_s']:.2f} | "
                      f"{r['load_average'][0]:.1f} |")
     lines += ["", f"Speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {eff:.2f}).", "",
-              "A 1000 x 1000 atlas, 1e6 x (design + overhead) / (workers x efficiency), "
-              f"with design = {design:.2f} s and overhead = {1e3 * over:.1f} ms:", "",
+              "A 1000 x 1000 atlas: max(1e6 x design / (workers x efficiency), 1e6 x burst "
+              f"task), with design = {design:.2f} s (one worker), the efficiency measured "
+              f"above, and a scheduler floor of {floor / 3600:.2f} h:", "",
               "| machines x cores | hours |", "|---|---|"]
     for k, s in est.items():
         lines.append(f"| {k} | {s / 3600:.1f} |")

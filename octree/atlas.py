@@ -668,7 +668,8 @@ def _edges(v):
 
 def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
                title: str | None = None, box=None, points=None,
-               points_label: str = "refined boundary") -> None:
+               points_label: str = "refined boundary",
+               mark_label: str = "paper's geometry") -> None:
     """Draw an atlas: the design line or plane coloured by ``column``.
 
     One colour per value (Okabe-Ito, colour-blind safe), black lines on the
@@ -770,7 +771,7 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
         mx = float(mark[names[0]])
         my = float(mark[names[1]]) if two_d else 0.0
         h, = ax.plot([mx], [my], marker="*", ms=16, mfc="white", mec="k", ls="",
-                     label="paper's geometry " + ", ".join(f"{n}={float(mark[n]):g}"
+                     label=mark_label + " " + ", ".join(f"{n}={float(mark[n]):g}"
                                                          for n in names))
         handles.append(h)
     if points:
@@ -897,7 +898,9 @@ def cmd_atlas(args) -> int:
             summary["mark"] = {n: float(v) for n, v in mark.items()}
         else:
             mark = None
-        plot_atlas(out, args.plot, mark=mark)
+        plot_atlas(out, args.plot, mark=mark,
+                   mark_label=("paper's geometry" if _is_paper_robot(spec.mechanism)
+                               else "built-in geometry"))
         summary["plot"] = args.plot
     if args.json:
         print(json.dumps(summary))
