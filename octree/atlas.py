@@ -474,7 +474,10 @@ def _connect(client, scheduler, workers, stack):
         return client
     from distributed import Client, LocalCluster
     if scheduler is not None:
-        return stack.enter_context(Client(scheduler))
+        try:
+            return stack.enter_context(Client(scheduler, timeout="20s"))
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({_one_line(exc)})")
     n = workers or os.cpu_count() or 1
     # one thread per worker: the kernels hold the GIL in places (flint, the
     # Python of the search), so processes, not threads, scale; the dashboard on
