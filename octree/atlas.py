@@ -727,12 +727,15 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
     idx = np.full(Z.shape, np.nan)
     for k, lev in enumerate(levels):
         idx[Z == lev] = k
-    ex, ey = _edges(xs), _edges(ys)
     two_d = len(names) == 2
-    fig, ax = plt.subplots(figsize=(6.4, 5.6) if two_d else (7.5, 2.6))
+    ex = _edges(xs)
+    # a line of designs: the value on the vertical axis over cells of its colour
+    ey = _edges(ys) if two_d else np.array([levels[0] - 0.5, levels[-1] + 0.5])
+    fig, ax = plt.subplots(figsize=(6.4, 5.6) if two_d else (7.5, 3.2))
     # thin white edges show the designs; the thick black ones the changes of value
     ax.pcolormesh(ex, ey, np.ma.masked_invalid(idx), cmap=cmap, norm=norm,
-                  edgecolors="white", linewidth=0.3 if xs.size * ys.size < 2500 else 0)
+                  edgecolors="white", linewidth=0.3 if xs.size * ys.size < 2500 else 0,
+                  alpha=1.0 if two_d else 0.55)
     if box is not None:
         (x0, x1), (y0, y1) = box
         ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--",
@@ -755,15 +758,15 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
             if np.isfinite(a) and np.isfinite(b) and a != b:
                 ax.plot([ex[i], ex[i + 1]], [ey[j + 1]] * 2, "k-", lw=1.6)
     if not two_d:
-        for i in range(xs.size):
-            if np.isfinite(Z[0, i]):
-                ax.text(xs[i], 0.0, f"{int(Z[0, i])}", ha="center", va="center",
-                        fontsize=8)
-        ax.set_yticks([])
+        ax.plot(xs, Z[0], "k-", drawstyle="steps-mid", lw=0.8)
+        ax.plot(xs, Z[0], "ko", ms=3.5)
+        ax.set_yticks(levels)
+        ax.set_ylabel(column)
     else:
         ax.set_ylabel(names[1])
     ax.set_xlabel(names[0])
-    handles = [Patch(facecolor=cmap(k), label=f"{column} = {lev}")
+    handles = [Patch(facecolor=cmap(k), alpha=1.0 if two_d else 0.55,
+                     label=f"{column} = {lev}")
                for k, lev in enumerate(levels)]
     if (S == "undecided").any():
         handles.append(Patch(facecolor="white", hatch="///", edgecolor="k",
@@ -772,7 +775,8 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
         handles.append(plt.Line2D([], [], color="k", marker="x", ls="", label="error"))
     if mark:
         mx = float(mark[names[0]])
-        my = float(mark[names[1]]) if two_d else 0.0
+        my = (float(mark[names[1]]) if two_d
+              else float(Z[0, int(np.argmin(np.abs(xs - mx)))]))
         h, = ax.plot([mx], [my], marker="*", ms=16, mfc="white", mec="k", ls="",
                      label=mark_label + " " + ", ".join(f"{n}={float(mark[n]):g}"
                                                          for n in names))
