@@ -174,3 +174,14 @@ def test_domains_have_no_cracks():
         return int(((m.label < 0) & (reg < 0) & nb).sum())
     assert left_out(np.asarray(an.region_of_leaf)) > 0     # the cracks are there to close
     assert left_out(F.closed_regions(an)) == 0
+
+
+def test_vtu_carries_basic_regions(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    from octree.domains import analyze_map
+    from octree.export import write_vtu
+    an = analyze_map(build_map("workspace", "y=0.5", depth=6))
+    write_vtu(an.map, tmp_path / "b.vtu", analysis=an)
+    back = meshio.read(tmp_path / "b.vtu")
+    assert np.array_equal(back.cell_data["basic_region"][0], an.region_of_leaf)
+    assert set(np.unique(back.cell_data["status"][0])) == {-2}     # not certified
