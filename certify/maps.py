@@ -52,6 +52,7 @@ from . import exact, intervals as ia
 from .adjacency import leaf_graph
 from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
 from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
+from .errors import InputError
 from .jit import jit, pjit
 from .labels import expected_codes, fields
 
@@ -494,6 +495,32 @@ def _contradictions(space, label, signs, count):
     return bad, sorted(reasons)
 
 
+def leaf_problem(level, coords, ndim, depth, min_depth) -> str | None:
+    """What is wrong with a map's leaves, or None: each leaf's level lies in
+    ``[min_depth, depth]`` and its integer coordinates in ``[0, 2**level)`` on
+    each of the ``ndim`` axes (a leaf outside the region would be proved on a
+    box that is not the region's)."""
+    level = np.asarray(level)
+    coords = np.asarray(coords)
+    if coords.ndim != 2 or coords.shape[1] != ndim or level.shape != (coords.shape[0],):
+        return "leaf arrays are inconsistent"
+    if not 0 <= min_depth <= depth <= 62:
+        return f"depths min {min_depth}, max {depth} are not 0 <= min <= max <= 62"
+    lev = level.astype(np.int64)
+    bad = np.flatnonzero((lev < min_depth) | (lev > depth))
+    if bad.size:
+        return (f"leaf {int(bad[0])} has level {int(lev[bad[0]])} outside "
+                f"[{min_depth}, {depth}]")
+    c = coords.astype(np.int64)
+    size = (np.int64(1) << lev)[:, None]
+    bad = np.flatnonzero(((c < 0) | (c >= size)).any(axis=1))
+    if bad.size:
+        i = int(bad[0])
+        return (f"leaf {i} at level {int(lev[i])} has coordinates {c[i].tolist()} outside "
+                f"[0, {1 << int(lev[i])}) (outside the region)")
+    return None
+
+
 def certify_map(m, graph=None, signs=None, prover=None) -> Certificate:
     """Prove, refute or leave undecided every leaf of ``m`` (module notes).
 
@@ -513,8 +540,16 @@ def certify_map(m, graph=None, signs=None, prover=None) -> Certificate:
     Returns
     -------
     Certificate
+
+    Raises
+    ------
+    InputError
+        A leaf outside the region (:func:`leaf_problem`).
     """
     t0 = time.perf_counter()
+    why = leaf_problem(m.level, m.coords, m.region.ndim, m.depth, m.min_depth)
+    if why is not None:
+        raise InputError(f"cannot certify the map: {why}")
     prover = prover_for(m) if prover is None else prover
     signs = prover.signs() if signs is None else signs
     graph = graph if graph is not None else leaf_graph(m)

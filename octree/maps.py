@@ -264,6 +264,11 @@ class Map:
             lengths.add(len(status))
         if n != region.ndim or len(lengths) != 1:
             raise InputError(f"{path}: leaf arrays are inconsistent; the file is corrupt")
+        from certify.maps import leaf_problem
+        why = leaf_problem(arrays["level"], arrays["coords"], region.ndim,
+                           int(meta["depth"]), int(meta["min_depth"]))
+        if why is not None:
+            raise InputError(f"{path}: {why}; the file is corrupt")
         return cls(region=region, geom=geom, depth=int(meta["depth"]),
                    min_depth=int(meta["min_depth"]), seconds=float(meta["seconds"]),
                    extra=meta.get("extra", {}), status=status, **arrays)
