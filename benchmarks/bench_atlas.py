@@ -15,7 +15,8 @@ In one run, on this machine:
 
 From these, the time of a 1000 x 1000 atlas on M machines of C cores:
 ``max(1e6 * design / (M * C * efficiency), 1e6 * burst)``, with the efficiency
-measured here (the 2-worker speed-up over 2) and ``burst`` the cost per task
+measured here (the 2-worker speed-up over what a control of two pure-Python
+loops got from the machine at the time) and ``burst`` the cost per task
 of trivial tasks submitted all at once: the client and the scheduler handle
 tasks one after another, a floor that does not shrink with more machines.
 
@@ -46,6 +47,26 @@ def noop(x):
     return x
 
 
+LOOP = "s = 0\nfor i in range(20_000_000):\n    s += i\n"
+
+
+def parallelism(n: int = 2) -> float:
+    """How many cores this machine gives us now: a pure-Python loop alone, then
+    ``n`` copies at once (separate interpreters), ``n * t_alone / t_together``.
+    On a shared machine this is often well below ``n``."""
+    import subprocess
+    import sys
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", LOOP], check=True)
+    alone = time.perf_counter() - t
+    t = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, "-c", LOOP]) for _ in range(n)]
+    for p in procs:
+        p.wait()
+    together = time.perf_counter() - t
+    return n * alone / together
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -66,6 +87,7 @@ def main():
                        "load_average_start": os.getloadavg()},
            "grid": [na, nb], "depth": depth, "runs": []}
     tmp = Path(tempfile.mkdtemp(prefix="udom-bench-atlas-"))
+    res["parallelism_before"] = parallelism()
     for workers in (1, 2):
         t = time.perf_counter()
         with distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
@@ -106,9 +128,13 @@ def main():
                             "designs_per_s": len(rows) / wall, "design_s": inside,
                             "statuses": sorted({r["status"] for r in rows}),
                             "load_average": os.getloadavg()})
+    res["parallelism_after"] = parallelism()
     r1, r2 = res["runs"]
     speedup = r1["wall_s"] / r2["wall_s"]
-    eff = speedup / 2
+    # the code's scaling against what the machine gave two processes at the time
+    # (on an idle 2-core machine the control is 2 and this is speedup / 2)
+    cores = 0.5 * (res["parallelism_before"] + res["parallelism_after"])
+    eff = min(1.0, speedup / cores)
     design = r1["design_s"]
     # the client and scheduler handle tasks one after another: however many
     # workers, a million tasks take at least a million burst costs
@@ -116,7 +142,7 @@ def main():
     est = {}
     for machines, cores in ((1, 2), (1, 32), (10, 32), (100, 32)):
         workers = machines * cores
-        secs = 1e6 * design / (workers * min(eff, 1.0))
+        secs = 1e6 * design / (workers * eff)
         est[f"{machines}x{cores}"] = max(secs, floor)
     res.update(speedup=speedup, efficiency=eff, estimate_1000x1000_s=est,
                scheduler_floor_s=floor)
@@ -139,7 +165,10 @@ def main():
                      f"{1e3 * r['burst_task_s']:.2f} | {r['designs']} | {r['wall_s']:.1f} | "
                      f"{r['designs_per_s']:.2f} | {r['design_s']:.2f} | "
                      f"{r['load_average'][0]:.1f} |")
-    lines += ["", f"Speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {eff:.2f}).", "",
+    lines += ["", f"Speed-up 1 -> 2 workers: {speedup:.2f}. Control: two pure-Python loops "
+              f"at once ran {res['parallelism_before']:.2f} (before) and "
+              f"{res['parallelism_after']:.2f} (after) times as fast as one, the cores this "
+              f"machine gave two processes; efficiency {eff:.2f} = speed-up / control.", "",
               "A 1000 x 1000 atlas: max(1e6 x design / (workers x efficiency), 1e6 x burst "
               f"task), with design = {design:.2f} s (one worker), the efficiency measured "
               f"above, and a scheduler floor of {floor / 3600:.2f} h:", "",
