@@ -417,7 +417,7 @@ _CACHE: dict = {}
 
 def exact_mechanism(mech) -> ExactMechanism:
     """The (cached) exact solver of a mechanism."""
-    key = hash(mech)
+    key = mech          # the object (field-wise equality), not its hash
     if key not in _CACHE:
         _CACHE[key] = ExactMechanism(mech)
     return _CACHE[key]

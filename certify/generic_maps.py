@@ -773,7 +773,7 @@ _PACKED: dict = {}
 
 
 def _pack(mech, key):
-    k = (hash(mech), key)
+    k = (mech, key)     # the object: equal fields, never a hash collision
     if k not in _PACKED:
         d = derive(mech)
         if key == "sc":
@@ -786,6 +786,37 @@ def _pack(mech, key):
         else:
             _PACKED[k] = fb.pack(d, discriminant_factors(mech, key))
     return _PACKED[k]
+
+
+def slice_value(text: str, angle: bool):
+    """``(q, flo, fhi)`` of a slice ``name=expr`` from one exact parse
+    (:func:`certify.mechanism.exact_eval`, which reads each literal as written).
+
+    ``q`` is the exact value (a Fraction) of a length slice whose expression is
+    rational, else None; ``[flo, fhi]`` are floats that contain the exact value:
+    thin where it is exactly a float (a thin non-zero angle holds no rational
+    point: :mod:`certify.exact`), else its ball's ends rounded outwards and
+    padded by :data:`certify.exact.SLAB` (relative, at least absolute) so that
+    the slab holds rational points, as :func:`certify.exact.slice_enclosure`
+    pads. An angle is brought into ``[-pi, pi)`` on the ball. ``q`` is kept
+    only when it is checked (in rationals) to lie in ``[flo, fhi]``.
+    """
+    from .mechanism import exact_eval
+    expr = text.split("=", 1)[1].strip() if "=" in text else text.strip()
+    q, ball = exact_eval(expr, {}, "the slice value")
+    if angle:
+        k = math.floor((float(ball.mid()) + math.pi) / (2 * math.pi))
+        if k != 0:
+            import flint
+            q, ball = None, ball - 2 * k * flint.arb.pi()
+        q = None           # the factors are substituted for a length slice only
+    lo, hi = exact.ball_floats(ball)
+    if lo != hi:
+        width = exact.SLAB * max(1.0, abs(float(ball.mid())))
+        lo, hi = ia.round_down(lo - width), ia.round_up(hi + width)
+    if q is not None and not Fraction(lo) <= q <= Fraction(hi):
+        q = None           # never: the ball holds q
+    return q, lo, hi
 
 
 def region_kernels(mech, region):
@@ -802,11 +833,8 @@ def region_kernels(mech, region):
     if region.slice_name is None:
         return _pack(mech, ()), None, odd_factors(mech, ())
     v = mech.variable(region.slice_name)
-    try:
-        value = Fraction(region.slice_text.split("=", 1)[1].strip())
-    except (ValueError, ZeroDivisionError):
-        return _pack(mech, "plain"), None, np.zeros(0, dtype=np.bool_)
-    if v.is_angle:
+    value = slice_value(region.slice_text, v.is_angle)[0]
+    if value is None:
         return _pack(mech, "plain"), None, np.zeros(0, dtype=np.bool_)
     fixed = ((v.name, value),)
     return _pack(mech, fixed), value, odd_factors(mech, fixed)
@@ -821,7 +849,7 @@ def odd_factors(mech, fixed) -> np.ndarray:
 
     The discriminant is computed again here as ``discriminant_factors`` computes
     it (that function returns the factors without multiplicities)."""
-    key = (hash(mech), fixed)
+    key = (mech, fixed)
     if key not in _ODD:
         factors = discriminant_factors(mech, fixed)
         odd = np.zeros(len(factors), dtype=np.bool_)
@@ -856,7 +884,7 @@ def extra_bank(mech):
     coefficient of each 2-DOF reduction of degree 2 (definite, D of the
     joints alone), each followed by its derivatives in the joints; ``etab``
     rows ``(reduction, first row)``."""
-    key = hash(mech)
+    key = mech
     if key not in _EXTRA:
         from .algebra import PolyBank
         d = derive(mech)
@@ -932,14 +960,15 @@ class MechanismProver:
 
     def fixed_enclosure(self):
         """(flo, fhi): the three coordinates' fixed values; the slice value enclosed
-        exactly (:func:`certify.exact.slice_enclosure`)."""
+        exactly (:func:`slice_value`)."""
         r = self.region
         flo = r.fixed.astype(np.float64).copy()
         fhi = flo.copy()
         j = self.slice_index()
         if j is not None:
-            name, expr = (s.strip() for s in r.slice_text.split("=", 1))
-            flo[j], fhi[j] = exact.slice_enclosure(expr, self.mech.variable(name).is_angle)
+            name = r.slice_text.split("=", 1)[0].strip()
+            # the same parse as the exact value of region_kernels: it lies inside
+            _, flo[j], fhi[j] = slice_value(r.slice_text, self.mech.variable(name).is_angle)
         return flo, fhi
 
     def _kernel_args(self, levels, coords, widen, fixed=None):
@@ -1020,9 +1049,13 @@ class MechanismProver:
     def domain_proved(self) -> bool:
         if self._domain is None:
             t0 = time.perf_counter()
-            key = (hash(self.mech), self.space, self.region.slice_text)
+            box = domain_box(self)
+            # keyed by the mechanism object and the exact box (floats): equal
+            # keys are the same proof, never a hash collision
+            key = (self.mech, box.tobytes(), self.kernels.lo.tobytes(),
+                   self.kernels.hi.tobytes())
             if key not in _DOMAIN:
-                _DOMAIN[key] = domain_proof(self)
+                _DOMAIN[key] = domain_proof(self, box)
             self._domain = _DOMAIN[key]
             if not self._domain:
                 self.notes.append("no DKP count is certified: solutions of the region's "
@@ -1040,19 +1073,31 @@ class MechanismProver:
         blo, bhi = self.flo.copy(), self.fhi.copy()
         blo[r.axis_index] = lo[leaf]
         bhi[r.axis_index] = hi[leaf]
+        slab = self.bridge_slab()
+        if slab is None:
+            return blo, bhi, False
+        j = self.slice_index()
+        blo[j], bhi[j] = slab
+        return blo, bhi, True
+
+    def bridge_slab(self):
+        """``(lo, hi)`` of the slice coordinate on the bridge boxes of the counts,
+        or None where the counts are taken on the slice's own enclosure: a joint
+        slice that holds rational points (a length; the angle 0; a padded
+        enclosure), a workspace slice that is a padded slab (``X*`` near the
+        slice lies in it)."""
         j = self.slice_index()
         if j is None:
-            return blo, bhi, False
+            return None
+        lo, hi = self.flo[j], self.fhi[j]
         if self.space == JOINT:
             v = self.mech.joints[j]
-            if self.exact_slice is not None or not v.is_angle or blo[j] != bhi[j] \
-                    or exact.angle_point(blo[j], bhi[j]) is not None:
-                return blo, bhi, False
-        elif blo[j] != bhi[j]:
-            return blo, bhi, False      # a padded slab: X* near the slice lies in it
-        angle = self._coord_is_angle(j)
-        blo[j], bhi[j] = exact.slab(float(blo[j]), angle=angle)
-        return blo, bhi, True
+            if self.exact_slice is not None or not v.is_angle or lo != hi \
+                    or exact.angle_point(lo, hi) is not None:
+                return None
+        elif lo != hi:
+            return None
+        return exact.slab(float(lo), angle=self._coord_is_angle(j))
 
     def _bounds(self):
         if getattr(self, "_bb", None) is None:
@@ -1294,17 +1339,19 @@ class MechanismProver:
         return None if lab is None else lab[0]
 
 
-def domain_proof(p: MechanismProver) -> bool:
-    """No DKP solution of a joint point of the region lies on the boundary of
-    the pose domain (module notes): for each end of each pose length variable,
-    the equations have no solution with that variable at the end, the other
-    pose variables in their domains (angles: the whole circle) and the joints
-    in the region (joint map: the leaves' union with the slice enclosure;
-    workspace map: every joint point the IK can give, the joint domain)."""
+def domain_box(p: MechanismProver) -> np.ndarray:
+    """The box (2 ndof x 2: pose variables, then joints) of :func:`domain_proof`.
+
+    Pose variables: their domains. Joints: the joint map's region (the leaves'
+    union, one ulp wider at a periodic end, and the slice enclosure; where the
+    counts are proved on bridge boxes off a thin slice, the bridge's slab, so
+    that the exact counts taken there are covered too: :meth:`MechanismProver.
+    count_box`); a workspace map's: every joint point the IK can give, the
+    joint domain.
+    """
     mech = p.mech
     nd = p.ndof
-    nvar = 2 * nd
-    box = np.zeros((nvar, 2))
+    box = np.zeros((2 * nd, 2))
     for k, v in enumerate(mech.variables):
         box[k] = (p.dlo[k], p.dhi[k])
     r = p.region
@@ -1316,6 +1363,22 @@ def domain_proof(p: MechanismProver) -> bool:
             if r.periodic[d]:
                 a, b = ia.round_down(a), ia.round_up(b)
             box[nd + j] = (a, b)
+        j = p.slice_index()
+        if j is not None and p.bridge_slab() is not None:
+            slo, shi = p.bridge_slab()
+            box[nd + j] = (min(box[nd + j, 0], slo), max(box[nd + j, 1], shi))
+    return box
+
+
+def domain_proof(p: MechanismProver, box: np.ndarray | None = None) -> bool:
+    """No DKP solution of a joint point of the region lies on the boundary of
+    the pose domain (module notes): for each end of each pose length variable,
+    the equations have no solution with that variable at the end, the other
+    pose variables in their domains (angles: the whole circle) and the joints
+    in :func:`domain_box`."""
+    mech = p.mech
+    nvar = 2 * p.ndof
+    box = domain_box(p) if box is None else box
     scale = np.maximum(box[:, 1] - box[:, 0], 1e-300)
     bk, ints, roles, owner = _args(p.kernels)
     for k, v in enumerate(mech.pose):

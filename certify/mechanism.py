@@ -275,6 +275,142 @@ class Variable:
         return self.kind == ANGLE
 
 
+#: bits of the arb balls of :func:`exact_eval` (a derived parameter's bound)
+EXACT_PREC = 256
+
+
+def _exact_sqrt(q: Fraction):
+    """The rational square root of ``q``, or None when it is irrational."""
+    if q < 0:
+        return None
+    a, b = math.isqrt(q.numerator), math.isqrt(q.denominator)
+    if a * a == q.numerator and b * b == q.denominator:
+        return Fraction(a, b)
+    return None
+
+
+def arb_fraction(x) -> Fraction:
+    """The exact value of an arb ball's midpoint (a dyadic number)."""
+    man, exp = x.mid().man_exp()
+    return Fraction(int(man)) * Fraction(2) ** int(exp)
+
+
+def exact_eval(text: str, names: dict, what: str = "the value"):
+    """``(q, ball)``: an expression's value, exact where it is rational, and an arb ball
+    that contains it.
+
+    The same expressions as :func:`eval_number` (numbers, ``pi``, ``e``, the given
+    names, + - * / ^ and sin cos tan asin acos atan sqrt hypot abs min max;
+    arcsin arccos arctan as aliases). Each literal is read exactly as written
+    (``17.5000000000000000001`` is that decimal, not the float 17.5); ``q`` is
+    the exact Fraction where every step is rational (+ - * /, an integer
+    power, the square root of a rational square, abs, min, max of rationals),
+    else None; ``ball`` (``EXACT_PREC`` bits) contains the exact value
+    either way. ``names`` maps names to exact values (Fractions).
+
+    >>> exact_eval("sqrt(9/4) + a^2", {"a": Fraction(1, 3)})[0]
+    Fraction(29, 18)
+    >>> exact_eval("sqrt(2)", {})[0] is None
+    True
+    """
+    tree = _parse(text, what)
+    src = text.replace("^", "**").strip()
+    aliases = {"arcsin": "asin", "arccos": "acos", "arctan": "atan"}
+    arb_funcs = {"sin": flint.arb.sin, "cos": flint.arb.cos, "tan": flint.arb.tan,
+                 "asin": flint.arb.asin, "acos": flint.arb.acos, "atan": flint.arb.atan}
+
+    def ball_of(q):
+        return flint.arb(q.numerator) / q.denominator
+
+    def ev(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+                and not isinstance(node.value, bool):
+            # the literal as written, not its float
+            q = Fraction(ast.get_source_segment(src, node).replace("_", ""))
+            return q, ball_of(q)
+        if isinstance(node, ast.Name):
+            if node.id == "pi":
+                return None, flint.arb.pi()
+            if node.id == "e":
+                return None, flint.arb(1).exp()
+            if node.id in names:
+                q = Fraction(names[node.id])
+                return q, ball_of(q)
+            raise InputError(f"{what} {text!r}: unknown name {node.id!r}")
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            q, b = ev(node.operand)
+            if isinstance(node.op, ast.USub):
+                return (None if q is None else -q), -b
+            return q, b
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+            (qa, a), (qb, b) = ev(node.left), ev(node.right)
+            op = _BINOPS[type(node.op)]
+            if isinstance(node.op, ast.Div) and (qb == 0 or b.contains(0) and qb is None):
+                raise ZeroDivisionError("division by zero")
+            q = op(qa, qb) if qa is not None and qb is not None else None
+            return q, op(a, b)
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            (qa, a), (qb, b) = ev(node.left), ev(node.right)
+            if qb is not None and qb.denominator == 1:
+                if qa == 0 and qb < 0:
+                    raise ZeroDivisionError("0 to a negative power")
+                n = int(qb)
+                return (None if qa is None else qa ** n), a ** n
+            if qb is not None and qb == Fraction(1, 2):
+                return ev_sqrt(qa, a)
+            return None, a ** b
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                and not node.keywords:
+            name = aliases.get(node.func.id, node.func.id)
+            args = [ev(a) for a in node.args]
+            qs = [q for q, _ in args]
+            exact = all(q is not None for q in qs)
+            bs = [b for _, b in args]
+            if name == "sqrt" and len(args) == 1:
+                return ev_sqrt(qs[0], bs[0])
+            if name == "hypot" and len(args) == 2:
+                sq = (qs[0] ** 2 + qs[1] ** 2) if exact else None
+                return ev_sqrt(sq, bs[0] ** 2 + bs[1] ** 2)
+            if name == "abs" and len(args) == 1:
+                return (abs(qs[0]) if exact else None), abs(bs[0])
+            if name in ("min", "max") and args:
+                if exact:
+                    q = (min if name == "min" else max)(qs)
+                    return q, ball_of(q)
+                out = bs[0]
+                for b in bs[1:]:
+                    # min = (a + b - |a - b|) / 2, max = (a + b + |a - b|) / 2
+                    d = abs(out - b)
+                    out = (out + b - d) / 2 if name == "min" else (out + b + d) / 2
+                return None, out
+            if name in arb_funcs and len(args) == 1:
+                if qs[0] == 0 and name in ("sin", "tan", "asin", "atan"):
+                    return Fraction(0), flint.arb(0)
+                if qs[0] == 0 and name == "cos":
+                    return Fraction(1), flint.arb(1)
+                return None, arb_funcs[name](bs[0])
+        raise InputError(f"{what} {text!r}: only numbers, names, + - * / ^ and "
+                         f"{' '.join(_FLOAT_FUNCS)} are allowed")
+
+    def ev_sqrt(q, b):
+        if q is not None and q < 0 or (q is None and b < 0):
+            raise ValueError("square root of a negative number")
+        r = None if q is None else _exact_sqrt(q)
+        return r, (ball_of(r) if r is not None else b.sqrt())
+
+    old = flint.ctx.prec
+    flint.ctx.prec = EXACT_PREC
+    try:
+        q, ball = ev(tree)
+    except (ValueError, ZeroDivisionError, OverflowError, TypeError) as exc:
+        raise InputError(f"cannot evaluate {what} {text!r}: {exc}")
+    finally:
+        flint.ctx.prec = old
+    if not ball.is_finite():
+        raise InputError(f"{what} {text!r} is not a finite number")
+    return q, ball
+
+
 @dataclass(frozen=True)
 class Mechanism:
     """A planar parallel mechanism: the data every derivation starts from.

@@ -20,7 +20,6 @@ Labels
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 from dataclasses import dataclass
 
 import numpy as np
@@ -387,12 +386,11 @@ class Pipeline:
             return self._packed["sc"]
         fixed = ()
         if region.slice_name is not None:
+            from certify.generic_maps import slice_value
             v = self.mechanism.variable(region.slice_name)
-            try:
-                value = Fraction(region.slice_text.split("=", 1)[1].strip())
-            except (ValueError, ZeroDivisionError):
-                return self.kernels
-            if v.is_angle:
+            # the certifier's exact value (certify.generic_maps.region_kernels)
+            value = slice_value(region.slice_text, v.is_angle)[0]
+            if value is None:
                 return self.kernels
             fixed = ((v.name, value),)
         if fixed not in self._packed:
@@ -571,7 +569,7 @@ _PIPELINES: dict = {}
 
 def pipeline(mech: Mechanism) -> Pipeline:
     """The (cached) pipeline of a mechanism."""
-    key = hash(mech)
+    key = mech          # the object (field-wise equality), not its hash
     if key not in _PIPELINES:
         _PIPELINES[key] = Pipeline(mech)
     return _PIPELINES[key]

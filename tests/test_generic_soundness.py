@@ -52,3 +52,47 @@ def test_leaf_outside_region_refused(fb_joint, tmp_path, level, coord):
     with pytest.raises(InputError) as e:
         load_map(path)
     assert str(path) in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("text", ["rho1=17.5000000000000000001", "rho1=35/3", "rho1=17.5",
+                                  "rho1=sqrt(306.2500000000000000001)"])
+def test_exact_slice_inside_enclosure(text):
+    """The exact slice value (where the factors are substituted) lies in the
+    enclosure the box tests and the domain proof use, and the enclosure holds
+    the value of the text as written."""
+    from certify.generic_maps import MechanismProver
+    from certify.mechanism import exact_eval
+    m = pipeline(load("3rpr")).build_map("joint", text, depth=2)
+    p = MechanismProver(m)
+    if p.exact_slice is not None:
+        assert Fraction(p.flo[0]) <= p.exact_slice <= Fraction(p.fhi[0])
+    _, ball = exact_eval(text.split("=")[1], {})
+    lo, hi = p.flo[0], p.fhi[0]
+    assert (ball > lo and ball < hi) or (lo == hi and ball == lo)
+    from certify.generic_maps import slice_value
+    assert slice_value(text, False) == (p.exact_slice, lo, hi)
+
+
+def test_bridge_inside_domain_proof(monkeypatch):
+    """A thin non-zero angle slice counts on a bridge box reaching into a slab
+    off the slice; the domain proof (no solution on the pose domain's
+    boundary) must cover the joints of that slab, not the thin slice alone."""
+    import certify.generic_maps as gm
+    faces = []
+    original = gm._domain_cells
+
+    def record(bk, ints, roles, owner, nvar, box, scale, budget):
+        faces.append(box.copy())
+        return original(bk, ints, roles, owner, nvar, box, scale, budget)
+    monkeypatch.setattr(gm, "_domain_cells", record)
+    monkeypatch.setattr(gm, "_DOMAIN", {})
+    m = pipeline(load("rpr2prr")).build_map("joint", "alpha2=0.5", depth=3)
+    p = gm.MechanismProver(m)
+    blo, bhi, bridge = p.count_box(0)
+    assert bridge and blo[1] < bhi[1]
+    p.domain_proved()
+    assert faces
+    nd = p.ndof
+    for box in faces:
+        for j in range(nd):
+            assert box[nd + j, 0] <= blo[j] and bhi[j] <= box[nd + j, 1]
