@@ -148,6 +148,16 @@ def test_a_failing_design_is_an_error_row_and_the_rest_finish(client, tmp_path):
     assert good["status"] == "ok" and good["message"] is None
 
 
+def test_a_search_out_of_budget_is_undecided(tmp_path):
+    # a box budget far too small for the slice: the cusps found are a lower bound
+    spec = _spec("rpr2prr", "a=1:1:1", depth=3, max_boxes=50)
+    row = run_design(spec, {"a": Fraction(1)})
+    direct = rpr2prr_cusps(SLICE, Geometry(), max_boxes=50)
+    assert not direct["excluded_elsewhere"]
+    assert row["status"] == "undecided" and row["cusps_certified"] is False
+    assert row["cusps"] == len(direct["cusps"]) and row["message"]
+
+
 # --- resume ---------------------------------------------------------------------
 def test_resume_recomputes_nothing_and_overwrite_everything(client, tmp_path, capsys):
     path = str(tmp_path / "r.parquet")
