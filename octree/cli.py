@@ -40,8 +40,20 @@ MAP_FILE, PLOT_FILE, FOLDER = "map", "plot", "folder"
 
 
 def _plot_formats() -> dict:
-    """The file formats matplotlib can write (extension -> description)."""
-    from matplotlib.backend_bases import FigureCanvasBase
+    """The file formats matplotlib can write (extension -> description).
+
+    On a fresh machine the first import of matplotlib builds its font cache and
+    says so on stderr; that line would come before our one-line refusal, so the
+    font manager's log is silenced for this import.
+    """
+    import logging
+    log = logging.getLogger("matplotlib.font_manager")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        from matplotlib.backend_bases import FigureCanvasBase
+    finally:
+        log.setLevel(level)
     return FigureCanvasBase.get_supported_filetypes()
 
 
@@ -212,6 +224,15 @@ def _paper_only(args, what: str) -> None:
                          f"{args.mechanism} use udom map, regions, derive and mechanisms")
 
 
+def _save_map(args, m) -> None:
+    """``-o`` (the .npz map) and ``--vtk`` (its leaves for ParaView) of ``udom map``."""
+    if args.output:
+        m.save(args.output)
+    if args.vtk:
+        from .export import write_vtu
+        write_vtu(m, args.vtk)
+
+
 def cmd_map(args) -> int:
     from certify.geometry import Geometry
     from .subdivision import build_map
@@ -219,6 +240,9 @@ def cmd_map(args) -> int:
     mech = _mechanism(args)
     if args.plot and args.slice is None and (mech is None or mech.dof == 3):
         raise InputError("--plot draws 2D slices; add --slice, e.g. --slice y=0.5")
+    if args.vtk:
+        from .export import require
+        require("meshio", "--vtk")           # the optional extra, before any work
     if mech is not None:
         from .generic import pipeline
         pipe = pipeline(mech)
@@ -228,8 +252,7 @@ def cmd_map(args) -> int:
         _announce(args, "octree.generic:_classify", "octree.generic:_codes")
         m = pipe.build_map(args.space, args.slice, depth=args.depth,
                            min_depth=args.min_depth, mode=args.mode, quiet=args.quiet)
-        if args.output:
-            m.save(args.output)
+        _save_map(args, m)
         with _steps(args, 1, "regions") as step:
             step("regions and aspects")
             summary = pipe.summary(m)
@@ -247,8 +270,7 @@ def cmd_map(args) -> int:
     t0 = time.perf_counter()
     m = build_map(args.space, args.slice, geom=geom, depth=args.depth,
                   min_depth=args.min_depth, quiet=args.quiet)
-    if args.output:
-        m.save(args.output)
+    _save_map(args, m)
     summary, regs = _summary(m, quiet=args.quiet)
     summary["total_seconds"] = time.perf_counter() - t0
     if args.plot:
@@ -549,7 +571,8 @@ def cmd_trajectory(args) -> int:
     from .domains import analyze_map
     from certify.geometry import Geometry
     from .subdivision import build_map
-    from .trajectory import FIG10_PATH, analyze_trajectory, check_path, plot_trajectory
+    from .plot import plot_trajectory
+    from .trajectory import FIG10_PATH, analyze_trajectory, check_path
     mech = _mechanism(args)
     if mech is not None:
         return _trajectory_mechanism(args, mech)
@@ -605,7 +628,7 @@ def cmd_loop(args) -> int:
     if args.centre:
         centre = _parse_centre(args.centre, ("rho1", "alpha3"))
     from .loop import lift_loop          # after the checks: the kernels' modules are slow
-    from .trajectory import plot_loop    # to import (Numba, flint)
+    from .plot import plot_loop    # to import (Numba, flint)
     _announce(args, "certify.cusps:_prune", "certify.lift:_newton")
     with _steps(args, 2 if args.plot else 1, "loop") as step:
         step("cusps, lift and its certificate")
@@ -737,7 +760,8 @@ def cmd_figures(args) -> int:
         if bad:
             raise InputError(f"unknown figure(s) {bad}; choose from {', '.join(FIGURES)}")
     _announce(args, "octree.labels:_classify")
-    done = write_all(args.output, depth=args.depth, quiet=args.quiet, only=only)
+    done = write_all(args.output, depth=args.depth, quiet=args.quiet, only=only,
+                     depth_3d=args.depth_3d)
     for name, path in done.items():
         print(f"{name}: {path}")
     return 0
@@ -812,7 +836,11 @@ def parser() -> argparse.ArgumentParser:
     mp.add_argument("--json", action="store_true", help="one JSON object on stdout")
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mech_options(mp, modes=True)
-    mp.set_defaults(func=cmd_map, outputs={"output": MAP_FILE, "plot": PLOT_FILE})
+    mp.add_argument("--vtk", metavar="FILE.vtu",
+                    help="write the leaves as a VTK unstructured grid for ParaView "
+                         '(needs pip install "udom[viz]")')
+    mp.set_defaults(func=cmd_map, outputs={"output": MAP_FILE, "plot": PLOT_FILE,
+                                           "vtk": ".vtu"})
     me = sub.add_parser("mechanisms", help="list the built-in mechanisms")
     me.add_argument("--json", action="store_true", help="one JSON object on stdout")
     me.set_defaults(func=cmd_mechanisms)
@@ -909,6 +937,8 @@ def parser() -> argparse.ArgumentParser:
                     "(created if missing)")
     fg.add_argument("--depth", type=_depth, default=10, help="map depth (default 10)")
     fg.add_argument("--only", help="comma-separated figure names (listed below)")
+    fg.add_argument("--depth-3d", type=_depth, default=None,
+                    help="octree depth of spaces_3d (default min(--depth - 3, 7))")
     fg.add_argument("--quiet", action="store_true", help="no progress bar")
     fg.set_defaults(func=cmd_figures, outputs={"output": FOLDER})
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")

@@ -27,7 +27,6 @@ from certify.paths import certify_path
 
 from .domains import analyze_map, region_at
 from .model import MODES, ik
-from .plot import draw_map, figure, save
 from .regions import locate
 from .subdivision import build_map
 
@@ -220,93 +219,3 @@ def analyze_trajectory(points, slice_text: str = "y=0.5", geom: Geometry | None 
             "domains": visited, "aspects": aspects, "cusps": cusps["cusps"],
             "swept_angles": swept, "joins_uniqueness_domains": bool(joins),
             "reasons": reasons, "_images": images, "_samples": S.tolist()}
-
-
-def plot_trajectory(result: dict, analysis, path=None, geom: Geometry | None = None,
-                    depth: int = 9):
-    """Workspace and joint panels of a trajectory, like the paper's Fig. 10.
-
-    Saved to ``path`` (PNG), or returned as a figure when ``path`` is None.
-    """
-    geom = geom or Geometry()
-    fig, (a1, a2) = figure(1, 2, figsize=(15, 8), dpi=100)
-    draw_map(a1, analysis.map, alpha=0.75, legend_below=True)
-    S = np.array(result["_samples"])
-    a1.plot(S[:, 0], S[:, 1], color="black", lw=2, label="path")
-    P = np.array(result["points"])
-    a1.plot(P[0, 0], P[0, 1], "o", color="white", mec="black", ms=8, label="start")
-    a1.plot(P[-1, 0], P[-1, 1], "s", color="white", mec="black", ms=8, label="end")
-    for c in result["sc_crossings"]:
-        a1.plot(np.mean(c["x"]), np.mean(c["phi"]), "v", color="#D55E00", ms=9)
-    for c in result["sp_crossings"]:
-        a1.plot(np.mean(c["x"]), np.mean(c["phi"]), "X", color="#0072B2", ms=9)
-    a1.plot([], [], "v", color="#D55E00", label="S_C crossing (certified)")
-    a1.plot([], [], "X", color="#0072B2", label="S_P crossing (certified)")
-    for r in analysis.regions:
-        a1.annotate(f"B{r.id}", r.point, fontsize=8, ha="center",
-                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="0.3", lw=0.5))
-    a1.legend(fontsize=8, loc="lower left")
-    a1.set_title(f"workspace, {result['slice']}: path and basic regions B", fontsize=10)
-    expr, y = _slice_y(result["slice"])
-    jm = build_map("joint", f"alpha2=asin(({expr})/({geom.l2!r}))", geom=geom, depth=depth)
-    draw_map(a2, jm, alpha=0.6, legend_below=True)
-    styles = {(1, 1): ("-", "black"), (1, -1): ("--", "#CC79A7")}
-    for im in result["_images"]:
-        key = tuple(im["mode"])
-        if key in styles:
-            ls, col = styles[key]
-            a3 = wrap_angle(np.array(im["alpha3"], dtype=np.float64))
-            a2.plot(im["rho1"], a3, ls, color=col, lw=2, label=f"image, mode {key}")
-    for c in result["cusps"]:
-        a2.plot(np.mean(c["rho1"]), np.mean(c["alpha3"]), "*", color="#F0E442", mec="black",
-                ms=13)
-    a2.plot([], [], "*", color="#F0E442", mec="black", ms=13, label="cusp (certified)")
-    a2.legend(fontsize=8, loc="lower right")
-    a2.set_title(f"joint space, alpha2 = asin({expr}/{geom.l2:g}): images of the path",
-                 fontsize=10)
-    verdict = ("joins two uniqueness domains without a singularity"
-               if result["joins_uniqueness_domains"] else "does not join two uniqueness domains")
-    fig.suptitle(f"Trajectory {verdict}", fontsize=11)
-    if path is None:
-        return fig
-    save(fig, path)
-
-
-def plot_loop(result: dict, path=None, geom: Geometry | None = None, depth: int = 9):
-    """The loop in the joint slice and its certified lift in the workspace slice.
-
-    Saved to ``path`` (PNG), or returned as a figure when ``path`` is None.
-    """
-    geom = geom or Geometry()
-    fig, (a1, a2) = figure(1, 2, figsize=(15, 8), dpi=100)
-    jm = build_map("joint", result["slice"], geom=geom, depth=depth)
-    draw_map(a1, jm, alpha=0.6, legend_below=True)
-    p = result["path"]
-    a1.plot(p["rho1"], p["alpha3"], color="black", lw=2, label="joint loop")
-    a1.plot(result["joint_start"][0], result["joint_start"][2], "o", color="white",
-            mec="black", ms=8, label="start = end joint point")
-    a1.plot(*result["centre"], "*", color="#F0E442", mec="black", ms=13, label="centre")
-    a1.legend(fontsize=8, loc="lower right")
-    a1.set_title(f"joint space, {result['slice']}", fontsize=10)
-    y = result["start_pose"][1]
-    wm = build_map("workspace", f"y={y!r}", geom=geom, depth=depth)
-    draw_map(a2, wm, alpha=0.6, legend_below=True)
-    phi = np.array(p["phi"])
-    x = np.array(p["x"])
-    jump = np.flatnonzero(np.abs(np.diff(phi)) > np.pi) + 1
-    for seg_x, seg_p in zip(np.split(x, jump), np.split(phi, jump)):
-        a2.plot(seg_x, seg_p, color="black", lw=2)
-    a2.plot(result["start_pose"][0], result["start_pose"][2], "o", color="white",
-            mec="black", ms=8, label="start pose")
-    a2.plot(result["end_pose"][0], result["end_pose"][2], "s", color="white",
-            mec="black", ms=8, label="end pose")
-    a2.legend(fontsize=8, loc="lower left")
-    a2.set_title(f"workspace, y = {y:.6g}: the lift (det A sign {result['det_a_sign']:+d})",
-                 fontsize=10)
-    what = ("changes assembly mode" if result["assembly_mode_changed"]
-            else "returns to its start pose")
-    fig.suptitle(f"Certified lift {what}" if result["certified"] else "Lift not certified",
-                 fontsize=11)
-    if path is None:
-        return fig
-    save(fig, path)

@@ -174,3 +174,14 @@ def test_analyze_another_mechanism_json():
     assert all(u["domains"] for u in d["uniqueness_domains"])
     r = udom("analyze", "--mechanism", "3rpr", "--slice", "rho9=1")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_map_vtk_one_cell_per_leaf(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    out, vtu = tmp_path / "m.npz", tmp_path / "m.vtu"
+    r = udom("map", "workspace", "--slice", "y=0.5", "--depth", "6", "-o", str(out),
+             "--vtk", str(vtu), "--quiet", "--json")
+    assert r.returncode == 0, r.stderr
+    mesh = meshio.read(vtu)
+    assert sum(len(c.data) for c in mesh.cells) == json.loads(r.stdout)["leaves"]
+
