@@ -839,22 +839,13 @@ def add_parser(sub) -> None:
                     help="local cluster: worker processes (default: the cores)")
     at.add_argument("--overwrite", action="store_true",
                     help="start again (default: resume, keeping finished designs)")
-    at.add_argument("--plot", default=None, help="draw the atlas to FILE.png")
+    at.add_argument("--plot", default=None, help="draw the atlas to FILE.png (or .pdf, .svg)")
     at.add_argument("--json", action="store_true", help="one JSON summary on stdout")
     at.add_argument("--quiet", action="store_true", help="no progress bar")
-    at.set_defaults(func=cmd_atlas)
-
-
-def _writable(path: Path, ext: str, what: str) -> None:
-    if path.suffix != ext:
-        raise InputError(f"{what} {str(path)!r} must end in {ext}")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{what} {str(path)!r}: folder {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"{what} {str(path)!r}: folder {str(parent)!r} is not writable")
-    if path.is_dir():
-        raise InputError(f"{what} {str(path)!r} is a folder")
+    # the CLI checks both paths before the command runs (cli.check_output): -o a
+    # .parquet in a writable folder, --plot a picture format matplotlib writes
+    from .cli import PLOT_FILE
+    at.set_defaults(func=cmd_atlas, outputs={"output": ".parquet", "plot": PLOT_FILE})
 
 
 def spec_from_args(args) -> AtlasSpec:
@@ -888,9 +879,6 @@ def spec_from_args(args) -> AtlasSpec:
 def cmd_atlas(args) -> int:
     spec = spec_from_args(args)
     out = Path(args.output)
-    _writable(out, ".parquet", "-o")
-    if args.plot:
-        _writable(Path(args.plot), ".png", "--plot")
     workers = None if args.workers is None else _positive("--workers")(args.workers)
     if workers is not None and args.scheduler:
         raise InputError("--workers sizes the local cluster; a --scheduler's cluster "

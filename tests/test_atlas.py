@@ -66,7 +66,7 @@ BAD = [
     ["--vary", "a=1:2:3", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
     ["--vary", "a=1:2:3", "--depth", "-1"],
     ["--vary", "a=1:2:3", "--max-boxes", "0"],
-    ["--vary", "a=1:2:3", "--plot", "x.jpg"],
+    ["--vary", "a=1:2:3", "--plot", "x.xyz"],
 ]
 
 
@@ -81,7 +81,7 @@ def test_bad_input_is_one_line_and_status_2(argv, tmp_path, monkeypatch, capsys)
     assert err.startswith("udom: error:") and err.count("\n") == 1, err
 
 
-@pytest.mark.parametrize("out", ["a.txt", "missing/a.parquet"])
+@pytest.mark.parametrize("out", ["a.txt", "missing/a.parquet", "."])
 def test_bad_output_path(out, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(atlas, "_connect", lambda *a, **k: pytest.fail("cluster"))
     monkeypatch.chdir(tmp_path)
