@@ -57,7 +57,7 @@ import uuid
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from functools import lru_cache
-from itertools import product
+from itertools import islice, product
 from pathlib import Path
 
 from certify.errors import InputError
@@ -516,7 +516,7 @@ class _Buffer:
 
 def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = None,
               workers: int | None = None, overwrite: bool = False, quiet: bool = False,
-              design=run_design, flush_rows: int = FLUSH_ROWS,
+              design=run_design, batch: int = 1, flush_rows: int = FLUSH_ROWS,
               flush_seconds: float = FLUSH_SECONDS) -> dict:
     """Compute every design of ``spec`` missing from the atlas at ``path``, on Dask.
 
@@ -541,6 +541,10 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
     design : callable
         ``design(spec, values, numba_threads=1) -> row``; :func:`run_design`
         (tests and benchmarks pass others).
+    batch : int
+        Designs per task (default 1). The client and the scheduler handle
+        tasks one at a time, a few milliseconds each: a cluster of thousands
+        of cores finishing designs of a second needs several per task.
 
     Returns
     -------
@@ -550,8 +554,8 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
 
     Notes
     -----
-    One design is one task (``client.submit``), at most a few per worker
-    thread in flight, collected with ``as_completed``. A worker that dies
+    ``batch`` designs are one task (``client.submit``), at most a few tasks per
+    worker thread in flight, collected with ``as_completed``. A worker that dies
     (killed, out of memory, a lost machine) takes its running tasks with it;
     the scheduler reruns them elsewhere (``distributed.scheduler.allowed-failures``
     times, 3 by default; past that the design is recorded as an ``error``
@@ -592,28 +596,40 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
             it = todo
             pending = {}
 
-            def submit(v):
-                f = c.submit(design, wire, v, numba_threads=1, pure=False)
-                pending[f.key] = v
+            def chunk():
+                return list(islice(it, batch))
+
+            def submit(vs):
+                f = c.submit(_run_batch, design, wire, vs, pure=False)
+                pending[f.key] = vs
                 return f
 
-            ac = as_completed([submit(v) for _, v in zip(range(window), it)])
+            ac = as_completed()
+            for _ in range(window):
+                vs = chunk()
+                if not vs:
+                    break
+                ac.add(submit(vs))
             bar = tqdm(total=spec.size, initial=resumed, unit="design",
                        file=sys.stderr, disable=quiet, smoothing=0.1)
             try:
                 for fut in ac:
-                    v = pending.pop(fut.key)
+                    vs = pending.pop(fut.key)
                     try:
-                        row = fut.result()
-                    except Exception as exc:   # e.g. KilledWorker: the design killed workers
-                        row = {n: float(Fraction(v[n])) for n in spec.names}
-                        row.update(status="error", message=_one_line(exc),
-                                   finished=time.time())
-                    buf.add(row)
-                    computed += 1
-                    bar.update(1)
-                    nxt = next(it, None)
-                    if nxt is not None:
+                        rows = fut.result()
+                    except Exception as exc:   # e.g. KilledWorker: the task killed workers
+                        rows = []
+                        for v in vs:
+                            row = {n: float(Fraction(v[n])) for n in spec.names}
+                            row.update(status="error", message=_one_line(exc),
+                                       finished=time.time())
+                            rows.append(row)
+                    for row in rows:
+                        buf.add(row)
+                    computed += len(rows)
+                    bar.update(len(rows))
+                    nxt = chunk()
+                    if nxt:
                         ac.add(submit(nxt))
             finally:
                 buf.flush()      # what finished is kept, also on Ctrl-C
@@ -626,6 +642,11 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
             "computed": computed, "resumed": resumed,
             "by_status": {s: statuses.count(s) for s in ("ok", "undecided", "error")},
             "seconds": time.perf_counter() - t0, "workers": n_workers}
+
+
+def _run_batch(design, spec, values_list, numba_threads=1) -> list:
+    """One task: the rows of a few designs (each design never raises)."""
+    return [design(spec, v, numba_threads=numba_threads) for v in values_list]
 
 
 # --- refinement ----------------------------------------------------------------
@@ -837,6 +858,9 @@ def add_parser(sub) -> None:
                     help="address of a running Dask scheduler (default: a local cluster)")
     at.add_argument("--workers", default=None,
                     help="local cluster: worker processes (default: the cores)")
+    at.add_argument("--batch", default="1",
+                    help="designs per Dask task (default 1; more for a cluster of "
+                         "thousands of cores: the scheduler costs a few ms per task)")
     at.add_argument("--overwrite", action="store_true",
                     help="start again (default: resume, keeping finished designs)")
     at.add_argument("--plot", default=None, help="draw the atlas to FILE.png (or .pdf, .svg)")
@@ -880,11 +904,12 @@ def cmd_atlas(args) -> int:
     spec = spec_from_args(args)
     out = Path(args.output)
     workers = None if args.workers is None else _positive("--workers")(args.workers)
+    batch = _positive("--batch")(args.batch)
     if workers is not None and args.scheduler:
         raise InputError("--workers sizes the local cluster; a --scheduler's cluster "
                          "has its own workers")
     summary = run_atlas(spec, out, scheduler=args.scheduler, workers=workers,
-                        overwrite=args.overwrite, quiet=args.quiet)
+                        overwrite=args.overwrite, quiet=args.quiet, batch=batch)
     if args.plot:
         defaults = dict(load(args.mechanism or DEFAULT).params)
         mark = {n: defaults[n] for n in spec.names}

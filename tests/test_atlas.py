@@ -63,6 +63,7 @@ BAD = [
     ["--vary", "a=1:2:3", "--workspace-slice", "q=1"],
     ["--vary", "a=1:2:3", "--mechanism", "nosuch"],
     ["--vary", "a=1:2:3", "--workers", "0"],
+    ["--vary", "a=1:2:3", "--batch", "0"],
     ["--vary", "a=1:2:3", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
     ["--vary", "a=1:2:3", "--depth", "-1"],
     ["--vary", "a=1:2:3", "--max-boxes", "0"],
@@ -202,6 +203,17 @@ def test_a_stopped_run_keeps_its_designs(client, tmp_path, monkeypatch):
     for r in read_atlas(path).to_pylist():
         if r["a"] in kept:
             assert abs(r["finished"].timestamp() - kept[r["a"]]) < 1e-5   # microseconds
+
+
+def test_several_designs_per_task_give_the_same_rows(client, tmp_path):
+    spec = _spec("rpr2prr", "a=1/2:1:4", depth=3)
+    run_atlas(spec, tmp_path / "one.parquet", client=client, quiet=True)
+    out = run_atlas(spec, tmp_path / "three.parquet", client=client, quiet=True, batch=3)
+    assert out["computed"] == 4
+    keep = ("a", "cusps", "cusps_certified", "max_dkp", "dkp_measure", "status")
+    one, three = (read_atlas(tmp_path / f).select(list(keep)).to_pylist()
+                  for f in ("one.parquet", "three.parquet"))
+    assert one == three
 
 
 def test_rows_are_deduplicated_on_the_design(client, tmp_path):
