@@ -950,6 +950,8 @@ class MechanismProver:
         self.eb, self.etab = extra_bank(self.mech)
         self._domain = None
         self.notes = []
+        #: (edge leaves, their widened boxes' proofs), set by certify_map
+        self.seam = None
 
     # ---- enclosures ----
     def slice_index(self):
@@ -1154,21 +1156,50 @@ class MechanismProver:
                 continue
             code, sp, n, inside, same_sign = lab
             if sp != self._signs[leaf, 1]:
-                # X* lies in the leaf, whose det A sign is proved: never happens
-                raise AssertionError(f"leaf {leaf}: det A sign {sp} at an exact "
-                                     f"solution, {self._signs[leaf, 1]} proved")
-            if same_sign != 1 and members is not None and \
-                    not (self._signs[members, 2] == 2).all():
-                strong = self._strong(members)
-                if not strong:
-                    inside = -1
+                # X* lies in the count box, whose det A sign is the leaf's proved
+                # one: never happens; if it did, the leaf is left undecided
+                self.notes.append(f"leaf {leaf}: det A sign {sp} at an exact solution, "
+                                  f"{self._signs[leaf, 1]} proved; its count is not used")
+                return None
+            if same_sign != 1 and not self._per_mode(leaf, members, bridge, sp):
+                inside = -1
             return n, inside, sp
         return None
+
+    def _per_mode(self, leaf, members, bridge, sp) -> bool:
+        """Is the count per mode carried over the component? Level-2 proofs (the
+        legs' signs) on every box the count is carried through: the
+        component's leaves (``members``; the leaf alone without it), their boxes
+        widened by one ulp at a periodic end (the seam's glued faces,
+        :func:`certify.maps.certify_map`: ``self.seam``), and the bridge box."""
+        members = np.array([leaf] if members is None else members, dtype=np.int64)
+        if not self._strong(members):
+            return False
+        m = self.m
+        if self.seam is not None:
+            edge, wide = self.seam
+            at = members[edge[members]]
+            need = at[wide[at, 2] != 2]
+            if need.size:
+                s = self.signs(m.level[need], m.coords[need], widen=True, strong=True)
+                if not ((s[:, 0] == 1) & (s[:, 1] == sp) & (s[:, 2] == 2)).all():
+                    return False
+        if bridge:
+            blo, bhi, _ = self.count_box(leaf)
+            j = self.slice_index()
+            fixed = (self.flo.copy(), self.fhi.copy())
+            fixed[0][j], fixed[1][j] = blo[j], bhi[j]
+            s = self.signs(m.level[[leaf]], m.coords[[leaf]], fixed=fixed, strong=True)
+            if not (s[0, 0] == 1 and s[0, 1] == sp and s[0, 2] == 2):
+                return False
+        return True
 
     def _strong(self, members) -> bool:
         """Level-2 proofs (the legs' signs) on every leaf of a component."""
         m = self.m
         need = members[self._signs[members, 2] != 2]
+        if not need.size:
+            return True
         s = self.signs(m.level[need], m.coords[need], strong=True)
         return bool(((s[:, 0] == 1) & (s[:, 1] == self._signs[need, 1]) & (s[:, 2] == 2)).all())
 

@@ -558,6 +558,8 @@ def certify_map(m, graph=None, signs=None, prover=None) -> Certificate:
     if edge.any():
         wide[edge] = prover.signs(m.level[edge], m.coords[edge], widen=True)
     same_wide = (wide == signs).all(axis=1)
+    if hasattr(prover, "seam"):
+        prover.seam = (edge, wide)      # counts carried across the cut need them
     cut = _cut_mask(graph, lo_end, hi_end)
     ok = prover.count_ok(signs)
     okw = prover.count_ok(wide)

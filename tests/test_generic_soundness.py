@@ -96,3 +96,72 @@ def test_bridge_inside_domain_proof(monkeypatch):
     for box in faces:
         for j in range(nd):
             assert box[nd + j, 0] <= blo[j] and bhi[j] <= box[nd + j, 1]
+
+
+class _Spy:
+    """The exact solver, keeping the last pose label it gave."""
+
+    def __init__(self, ex):
+        self.ex, self.last = ex, None
+
+    def pose_label(self, *a):
+        self.last = self.ex.pose_label(*a)
+        return self.last
+
+    def __getattr__(self, name):
+        return getattr(self.ex, name)
+
+
+@pytest.fixture(scope="module")
+def rpr_short(tmp_path_factory):
+    """The 3-RPR with legs of at most 30 (the pose domain's edge out of reach:
+    the domain proof holds, so workspace counts are proved)."""
+    from certify.mechanism import builtin_path
+    text = builtin_path("3rpr").read_text().replace('domain = ["0", "rho_max"]',
+                                                    'domain = ["0", "30"]')
+    text = text.replace('name = "3rpr"', 'name = "3rpr-short"')
+    f = tmp_path_factory.mktemp("mech") / "3rpr_short.toml"
+    f.write_text(text)
+    return pipeline(load(str(f)))
+
+
+@pytest.mark.parametrize("text, seam", [("x=1", False),          # thin: bridge boxes
+                                        ("y=sqrt(200)", True)])  # phi periodic: the seam
+def test_per_mode_count_needs_level2_on_bridge_and_seam(rpr_short, text, seam):
+    """A count per mode (dkp_in_aspect) is carried through a bridge box and the
+    seam's widened boxes only where these have level-2 proofs: with their proofs
+    weakened to level 1 (still true), it is not carried (unless the pose's
+    solution is the only one of its det A sign)."""
+    from certify.generic_maps import MechanismProver
+    from certify.maps import periodic_edges
+    m = rpr_short.build_map("workspace", text, depth=5)
+    p = MechanismProver(m, straddle_budget_s=0)
+    signs = p.signs()
+    orig = p.signs
+
+    def weak(levels=None, coords=None, widen=False, fixed=None, whole=None, strong=False):
+        s = orig(levels, coords, widen, fixed, whole, strong)
+        if fixed is not None or widen:
+            s[:, 2] = np.minimum(s[:, 2], 1)
+        return s
+    p.signs = weak
+    edge = periodic_edges(m)[0]
+    cand = np.flatnonzero(p.count_ok(signs))
+    if seam:
+        cand = cand[edge[cand]]
+    wide = signs.copy()
+    wide[edge] = weak(m.level[edge], m.coords[edge], widen=True)
+    p.seam = (edge, wide)
+    cand = cand[:40]
+    p.prepare_counts(cand, signs)
+    p.exact = _Spy(p.exact)
+    checked = 0
+    for leaf in cand:
+        members = np.array([leaf])
+        if not p._strong(members):
+            continue
+        v = p.count(int(leaf), members)
+        if v is not None and p.exact.last is not None and p.exact.last[4] != 1:
+            checked += 1
+            assert v[1] == -1
+    assert checked > 0
