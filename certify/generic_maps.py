@@ -1297,6 +1297,10 @@ class MechanismProver:
         rest = np.flatnonzero(~out & ((m.seen[leaves] >= 0).sum(axis=1) > 1))
         if not self.domain_proved():
             return out
+        if rest.size and not self._slice_points_exact():
+            self.notes.append("the slice value is not a rational on the slice: straddles "
+                              "are proved by the thin points' signs only")
+            return out
         t0 = time.perf_counter()
         for k in rest:
             if self.straddle_budget_s is not None and \
@@ -1306,6 +1310,19 @@ class MechanismProver:
                 break
             out[k] = self._exact_straddle(int(leaves[k]))
         return out
+
+    def _slice_points_exact(self) -> bool:
+        """Do the exact labels' points lie on the exact slice? No slice; a thin
+        enclosure (the value is that float: a rational point of it is on the
+        slice, and a thin non-zero angle gives none); a joint length slice
+        with its exact value (used as is). A padded enclosure of an irrational
+        value (``sqrt(300)``, ``pi/3``) is a slab: its rational points are off
+        the slice, and a straddle resting on them would be a claim about
+        another slice."""
+        j = self.slice_index()
+        if j is None or self.flo[j] == self.fhi[j]:
+            return True
+        return self.space == JOINT and self.exact_slice is not None
 
     def _exact_straddle(self, leaf) -> bool:
         """Exact labels at the centre, then near each corner, until two differ."""

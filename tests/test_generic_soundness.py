@@ -165,3 +165,44 @@ def test_per_mode_count_needs_level2_on_bridge_and_seam(rpr_short, text, seam):
             checked += 1
             assert v[1] == -1
     assert checked > 0
+
+
+class _JointSpy:
+    """The exact solver, keeping the joint points it labels."""
+
+    def __init__(self, ex):
+        self.ex, self.points = ex, []
+
+    def joint_label(self, qv):
+        self.points.append(qv)
+        return self.ex.joint_label(qv)
+
+    def pose_label(self, *a):
+        self.points.append(a)
+        return self.ex.pose_label(*a)
+
+    def unreachable(self, *a):
+        self.points.append(a)
+        return self.ex.unreachable(*a)
+
+    def __getattr__(self, name):
+        return getattr(self.ex, name)
+
+
+@pytest.mark.parametrize("space, text", [("joint", "rho1=sqrt(300)"),
+                                         ("workspace", "y=sqrt(200)")])
+def test_exact_straddles_stay_on_the_slice(rpr_short, space, text):
+    """A slice whose value is irrational (an expression: its enclosure is a
+    slab) holds no rational point: the exact labels of straddles would rest on
+    points off the slice, so none is computed (the thin-point sign straddles,
+    which keep the slice's enclosure, still run)."""
+    from certify.generic_maps import MechanismProver
+    m = rpr_short.build_map(space, text, depth=4)
+    bnd = np.flatnonzero(m.label < 0)
+    assert ((m.seen[bnd] >= 0).sum(axis=1) > 1).any()
+    p = MechanismProver(m, straddle_budget_s=None)
+    assert p.domain_proved()
+    spy = _JointSpy(p.exact)
+    p.exact = spy
+    p.straddles(bnd)
+    assert spy.points == []
