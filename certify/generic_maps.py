@@ -949,7 +949,8 @@ class MechanismProver:
         self.exact = exact_mechanism(self.mech)
         self.eb, self.etab = extra_bank(self.mech)
         self._domain = None
-        self.notes = []
+        note = self.mech.rational_note()
+        self.notes = [] if note is None else [note]
         #: (edge leaves, their widened boxes' proofs), set by certify_map
         self.seam = None
 

@@ -10,7 +10,7 @@ the built-ins of :mod:`certify.mechanisms`):
     [params]                       # rational defaults, written exactly
     A2x = "15.91"
     d1 = "17.04"
-    [derived]                      # constants computed from params (rounded once)
+    [derived]                      # constants computed from params (exact if rational)
     p3x = "(d1^2 + d3^2 - d2^2) / (2*d1)"
     [pose]                         # x, y [, phi]; lengths need a domain
     x = { kind = "length", domain = ["-40", "40"] }
@@ -31,9 +31,13 @@ polynomial over Q in which each angle ``v`` stands as the two variables
 
 Geometry parameters are exact rationals: ``"15.91"`` is 1591/100, not its
 float. A ``[derived]`` parameter may use ``sqrt``, ``cos``... of the others;
-its value is computed in floats and the nearest rational with a denominator
-of at most 10^12 is then taken as the exact value of the parameter, so the mechanism studied is the one with that
-rational parameter (it is stated in ``udom mechanisms`` and ``udom derive``).
+its value is computed exactly where it is rational (:func:`exact_eval`: + - * /,
+integer powers, square roots of rational squares). An irrational value is
+replaced by the nearest rational with a denominator of at most 10^12, recorded
+in :attr:`Mechanism.rationalised` with a proved bound on its distance to the
+value: the mechanism studied is then the one with that rational parameter,
+and every certificate says so (:meth:`Mechanism.rational_note`; it is stated
+in ``udom mechanisms`` and ``udom derive``).
 """
 from __future__ import annotations
 
@@ -295,6 +299,15 @@ def arb_fraction(x) -> Fraction:
     return Fraction(int(man)) * Fraction(2) ** int(exp)
 
 
+def _up(b: Fraction) -> str:
+    """A decimal of two digits at least ``b > 0`` (a bound stays a bound)."""
+    if b <= 0:
+        return "0"
+    e = math.floor(math.log10(float(b)))
+    m = math.ceil(b * Fraction(10) ** (1 - e))
+    return f"{m // 10}.{m % 10}e{e}"
+
+
 def exact_eval(text: str, names: dict, what: str = "the value"):
     """``(q, ball)``: an expression's value, exact where it is rational, and an arb ball
     that contains it.
@@ -529,15 +542,53 @@ class Mechanism:
 
     # ---- derived views ----
     @cached_property
-    def param_values(self) -> dict:
-        """Every parameter, derived ones included, as an exact Fraction."""
+    def _derived_values(self) -> tuple:
         vals = dict(self.params)
+        rationalised = {}
         for k, expr in self.derived:
-            # a short rational within 1e-12 of the float value: exact algebra
-            # stays small (the nearest double would bring 2^-52 denominators)
-            vals[k] = Fraction(eval_number(expr, vals, f"derived parameter {k}")
-                               ).limit_denominator(10 ** 12)
-        return vals
+            q, ball = exact_eval(expr, vals, f"derived parameter {k}")
+            if q is None:
+                # irrational: a short rational within about 1e-12 of it (exact
+                # algebra stays small; the nearest double would bring 2^-52
+                # denominators), recorded with a proved bound on the distance
+                q = Fraction(float(ball.mid())).limit_denominator(10 ** 12)
+                old = flint.ctx.prec
+                flint.ctx.prec = EXACT_PREC
+                try:
+                    dist = (flint.arb(q.numerator) / q.denominator - ball).abs_upper()
+                finally:
+                    flint.ctx.prec = old
+                rationalised[k] = (q, arb_fraction(dist))
+            vals[k] = q
+        return vals, rationalised
+
+    @property
+    def param_values(self) -> dict:
+        """Every parameter, derived ones included, as an exact Fraction: a derived
+        parameter exactly where its expression is rational (+ - * /, integer
+        powers, square roots of rational squares), else the short rational of
+        :attr:`rationalised`."""
+        return self._derived_values[0]
+
+    @property
+    def rationalised(self) -> dict:
+        """``{name: (q, bound)}``: the derived parameters whose value is irrational,
+        the rational ``q`` used for each and a proved bound (a Fraction, arb at
+        ``EXACT_PREC`` bits) on ``|q - value|``, the value being the
+        expression's at the parameters used before it. Every result is about
+        the mechanism with ``q`` (:meth:`rational_note`)."""
+        return self._derived_values[1]
+
+    def rational_note(self) -> str | None:
+        """One line for the notes of every certificate of this mechanism: which
+        derived parameters are rationals standing for irrational values (None
+        when none is)."""
+        if not self.rationalised:
+            return None
+        parts = [f"{k} = {q} (within {_up(b)} of {dict(self.derived)[k]})"
+                 for k, (q, b) in self.rationalised.items()]
+        return (f"proved for {self.name} with the rational parameter(s) "
+                + "; ".join(parts) + ", not the irrational value(s)")
 
     @property
     def dof(self) -> int:
@@ -598,6 +649,8 @@ class Mechanism:
                 "joints": [_var_dict(self, v) for v in self.joints],
                 "params": {k: str(v) for k, v in self.params},
                 "derived": {k: float(self.param_values[k]) for k, _ in self.derived},
+                "rationalised": {k: {"value": str(q), "distance_at_most": float(b)}
+                                 for k, (q, b) in self.rationalised.items()},
                 "equations": dict(self.equations)}
 
     def geometry_dict(self) -> dict:

@@ -206,3 +206,23 @@ def test_exact_straddles_stay_on_the_slice(rpr_short, space, text):
     p.exact = spy
     p.straddles(bnd)
     assert spy.points == []
+
+
+def test_derived_parameters_exact_or_recorded():
+    """A derived parameter is exact where its expression is rational (the
+    3-RPR's p3x: the law of cosines in the sides), and an irrational one (p3y,
+    a square root) is a short rational recorded with a proved bound on its
+    distance to the true value; every certificate of the mechanism says so."""
+    mech = load("3rpr")
+    p = dict(mech.params)
+    d1, d2, d3 = p["d1"], p["d2"], p["d3"]
+    p3x = (d1 ** 2 + d3 ** 2 - d2 ** 2) / (2 * d1)
+    assert mech.param_values["p3x"] == p3x
+    assert "p3x" not in mech.rationalised
+    q, bound = mech.rationalised["p3y"]
+    assert mech.param_values["p3y"] == q and 0 < bound < Fraction(1, 10 ** 9)
+    true_sq = d3 ** 2 - p3x ** 2          # p3y = sqrt(true_sq) > 0
+    assert (q - bound) ** 2 <= true_sq <= (q + bound) ** 2
+    m = pipeline(mech).build_map("joint", "rho1=17", depth=2)
+    notes = certify_map(m).notes
+    assert any("p3y" in n and str(q) in n for n in notes)
