@@ -7,8 +7,9 @@ coefficients: they are computed exactly (python-flint ``fmpq``), and the
 real roots of the univariate polynomial are isolated by arb
 (``fmpz_poly.complex_roots``: a root whose imaginary part is exactly zero is
 proved real, and its ball holds it alone). For an angle reduction
-(``t = tan(phi/2)``) a drop of the degree by one is the root ``t = infinity``
-(``phi = pi``), taken exactly; a drop by two or more, or a multiple real root,
+(``t = tan(phi/2)``) the root ``t = infinity`` (``phi = pi``) is decided on
+``G`` itself, exactly: a root where ``G(phi = pi) = 0``, simple where
+``dG/dphi != 0`` there; a multiple root there, or a multiple real root,
 gives no proof.
 
 Each real root is then taken back to a solution: the degeneracy factor ``D``
@@ -128,6 +129,9 @@ class ExactMechanism:
         for red in d.reductions:
             nums = {self.names[i]: _Poly(p) for i, p in red.num.items()}
             self.reductions.append((red, [_Poly(c) for c in red.coeffs], _Poly(red.D), nums))
+        # G and dG/dphi of each reduction, for the root phi = pi (t = infinity)
+        self.at_pi = [(_Poly(red.G), _Poly(red.dG)) if self.dof == 3 else None
+                      for red in d.reductions]
         self.det_a = _Poly(d.det_a)
         self.two = [i for i, l in enumerate(d.legs) if len(l.branches) == 2]
         self.dq = [_Poly(l.dq) for l in d.legs]
@@ -154,9 +158,9 @@ class ExactMechanism:
     def solutions(self, q: dict):
         """The real DKP solutions of the rational joint point ``q`` (ring values,
         :meth:`joint_values`), or None when they are not proved (module notes)."""
-        for red in self.reductions:
+        for k, red in enumerate(self.reductions):
             for prec in PRECISIONS:
-                out = self._solutions(red, q, prec)
+                out = self._solutions(red, q, prec, self.at_pi[k])
                 if out != "prec":
                     break
             else:
@@ -165,7 +169,7 @@ class ExactMechanism:
                 return out
         return None
 
-    def _solutions(self, red, q, prec):
+    def _solutions(self, red, q, prec, at_pi):
         r, coeffs, D, nums = red
         c = [p.exact(q) for p in coeffs]
         P = flint.fmpq_poly(c)
@@ -178,10 +182,18 @@ class ExactMechanism:
         try:
             sols = []
             if self.dof == 3:
-                drop = r.degree - P.degree()
-                if drop >= 2:
-                    return None
-                if drop == 1:
+                # t = infinity (phi = pi) is decided on G itself, exactly: a root
+                # where G(cos = -1, sin = 0) = 0, simple where dG/dphi != 0 there
+                # too (t -> phi is a local diffeomorphism, so the multiplicities
+                # agree). The drop of P's degree below the reduction's formal
+                # degree would tell only if that degree were 2d for
+                # P = (1 + t^2)^d G, which fails where G(pi) vanishes for every
+                # joint point (the leading coefficient is then stripped).
+                qpi = dict(q, cos_phi=flint.fmpq(-1), sin_phi=flint.fmpq(0))
+                G_pi, dG_pi = at_pi
+                if G_pi.exact(qpi) == 0:
+                    if dG_pi.exact(qpi) == 0:
+                        return None   # a multiple root at phi = pi
                     s = self._solution(r.var, None, D, nums, q)
                     if not isinstance(s, Solution):
                         return None if s == "out" else s
