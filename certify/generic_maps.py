@@ -80,6 +80,11 @@ from .jit import jit, pjit
 
 #: sub-box levels below a leaf that its proofs may use (2D, 3D)
 SUB_LEVELS = {2: 3, 3: 2}
+#: rows of the sub-box search stacks: a depth-first search K levels deep in n
+#: dimensions holds at most 1 + K (2^n - 1) boxes (each pop pushes 2^n children)
+STACK = 64
+#: cells of a leaf's sub-box grid (2^(K n) per array) allowed
+MAX_CELLS = 1 << 15
 #: fibre-test budget of a sub-box (evaluations)
 CERT_FIBRE_BUDGET = fb.FIBRE_BUDGET
 #: cells of the domain proof's subdivision of one face
@@ -624,7 +629,7 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
         r1 = np.zeros(ncell, dtype=np.int8)
         r2 = np.zeros(ncell, dtype=np.int8)
         r3 = np.zeros(ncell, dtype=np.int8)
-        stack = np.zeros((64, 4), dtype=np.int64)
+        stack = np.zeros((STACK, 4), dtype=np.int64)
         c = np.zeros(3, dtype=np.int64)
         llo = np.empty(3)
         lhi = np.empty(3)
@@ -908,6 +913,14 @@ def _args(k):
     return (b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints, k.roles, k.owner
 
 
+def max_sub_levels(ndim: int) -> int:
+    """The deepest sub-box level the search stacks and cell grids hold."""
+    k = 0
+    while 1 + (k + 1) * (2 ** ndim - 1) <= STACK and (1 << (k + 1)) ** ndim <= MAX_CELLS:
+        k += 1
+    return k
+
+
 # --- the prover ----------------------------------------------------------------------
 _DOMAIN: dict = {}
 
@@ -933,7 +946,12 @@ class MechanismProver:
         self.kernels, self.exact_slice, self.odd = region_kernels(self.mech, r)
         self.branches = np.array(self.d.modes[self.mode], dtype=np.int64)
         self.msign = np.array([l.mode_sign for l in self.d.legs], dtype=np.int64)
-        self.K = SUB_LEVELS[r.ndim] if sub_levels is None else sub_levels
+        self.K = SUB_LEVELS[r.ndim] if sub_levels is None else int(sub_levels)
+        if not (0 <= self.K and 1 + self.K * (2 ** r.ndim - 1) <= STACK
+                and (1 << self.K) ** r.ndim <= MAX_CELLS):
+            raise ValueError(f"sub_levels {self.K} in {r.ndim}D: the sub-box search holds "
+                             f"{STACK} boxes and {MAX_CELLS} cells; take 0 to "
+                             f"{max_sub_levels(r.ndim)}")
         self.budget = CERT_FIBRE_BUDGET
         self.straddle_budget_s = straddle_budget_s
         # the reduced angle's domain rounded outwards (module notes)

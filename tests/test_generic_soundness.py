@@ -226,3 +226,15 @@ def test_derived_parameters_exact_or_recorded():
     m = pipeline(mech).build_map("joint", "rho1=17", depth=2)
     notes = certify_map(m).notes
     assert any("p3y" in n and str(q) in n for n in notes)
+
+
+def test_sub_levels_checked():
+    """The sub-box search stacks hold 1 + K (2^n - 1) entries: a depth K that
+    would overflow them (or a negative one) is refused at construction."""
+    from certify.generic_maps import MechanismProver
+    m = pipeline(load("3rpr")).build_map("joint", depth=2)
+    with pytest.raises(ValueError):
+        MechanismProver(m, sub_levels=10)
+    with pytest.raises(ValueError):
+        MechanismProver(m, sub_levels=-1)
+    assert MechanismProver(m, sub_levels=1).K == 1
