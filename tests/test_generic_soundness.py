@@ -238,3 +238,24 @@ def test_sub_levels_checked():
     with pytest.raises(ValueError):
         MechanismProver(m, sub_levels=-1)
     assert MechanismProver(m, sub_levels=1).K == 1
+
+
+def test_count_sign_disagreement_left_undecided(rpr_short):
+    """An exact solution whose det A sign disagrees with the leaf's proved one
+    (never expected) leaves the count unproved, with a note, instead of
+    raising."""
+    from certify.generic_maps import MechanismProver
+    m = rpr_short.build_map("workspace", "y=sqrt(200)", depth=5)
+    p = MechanismProver(m, straddle_budget_s=0)
+    signs = p.signs()
+    cand = np.flatnonzero(p.count_ok(signs))[:5]
+    assert cand.size
+    p.prepare_counts(cand, signs)
+
+    class Flip(_Spy):
+        def pose_label(self, *a):
+            lab = self.ex.pose_label(*a)
+            return None if lab is None else (lab[0], -lab[1]) + tuple(lab[2:])
+    p.exact = Flip(p.exact)
+    assert all(p.count(int(leaf), np.array([leaf])) is None for leaf in cand)
+    assert any("det A sign" in n for n in p.notes)
