@@ -620,7 +620,10 @@ def find_cusps(m: Mechanism, slice_text: str | None = None, *, tol: float = 1e-1
             "excluded_elsewhere": not undecided, "undecided": undecided,
             "cleared": cleared, "degenerate": degenerate,
             "boxes_examined": int(examined), "reduction": p.names[0],
-            "dkp_degree": degree, "seconds": time.perf_counter() - t0}
+            "dkp_degree": degree, "seconds": time.perf_counter() - t0,
+            # the mechanism proved: name the rationals that stand for irrational
+            # derived parameters (Mechanism.rationalised)
+            "notes": [n for n in (m.rational_note(),) if n]}
 
 
 def _named(p: Problem, X) -> dict:

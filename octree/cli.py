@@ -525,6 +525,8 @@ def cmd_cusps(args) -> int:
     for dp in out.get("degenerate", []):
         print("  degenerate point (no cusp): " + ", ".join(
             f"{k} in [{v[0]:.12g}, {v[1]:.12g}]" for k, v in dp["joints"].items()))
+    for note in out.get("notes", []):
+        print(f"  note: {note}")
     return 0
 
 
@@ -727,6 +729,8 @@ def _print_loop(args, out, where: str) -> int:
     print(f"  joint point (start = end): {out['joint_start']}")
     print(f"  start pose {out['start_pose']}\n  end pose   {out['end_pose']}")
     print(f"  det A keeps sign {out['det_a_sign']:+d} on all {out['pieces']} pieces (proved)")
+    for note in out.get("notes", []):
+        print(f"  note: {note}")
     return 0
 
 

@@ -375,7 +375,8 @@ def lift_loop_mechanism(m, slice_text: str, *, centre=None, radius=None, steps: 
     joints = {fixed[0]: 0.5 * (fixed[1] + fixed[2]), free[0]: q0[0], free[1]: q0[1]}
     base = {"mechanism": m.name, "slice": slice_text,
             "centre": dict(zip(free, centre)), "radius": r, "encircled_cusps": encircled,
-            "tried": tried, "joint_start": joints, "joint_end": joints}
+            "tried": tried, "joint_start": joints, "joint_end": joints,
+            "notes": [n for n in (m.rational_note(),) if n]}
     if best is None:
         return dict(base, certified=False,
                     reason="no solution's continuation was proved along the loop")

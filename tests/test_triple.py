@@ -42,6 +42,11 @@ def test_3rpr_cusps_of_the_slice_rho1_17_are_proved_and_complete(rpr3_cusps):
         for k in ("x", "y", "phi", "rho2", "rho3"):
             assert c[k][1] - c[k][0] < 1e-7
         assert 0 < c["rho2"][0] and c["rho3"][1] < 40
+    # p3y is irrational (sqrt of the triangle's data): the result names the
+    # rational the proof used instead
+    m = load("3rpr")
+    assert "p3y" in m.rationalised
+    assert any("p3y" in n and str(m.rationalised["p3y"][0]) in n for n in out["notes"])
 
 
 def test_three_solutions_meet_at_each_3rpr_cusp(rpr3_cusps):
@@ -86,6 +91,7 @@ def test_the_fivebar_has_no_cusp_and_says_where_its_elimination_degenerates():
     m = load("fivebar")
     out = find_cusps(m)
     assert out["cusps"] == [] and out["excluded_elsewhere"]
+    assert out["notes"] == []          # no derived parameter stands for an irrational
     p = m.param_values
     d, l1 = float(p["d"]), float(p["l1"])
     assert out["degenerate"]
@@ -149,6 +155,7 @@ def test_a_3rpr_loop_about_a_cusp_changes_assembly_mode(rpr3_cusps):
     assert out["certified"] and out["assembly_mode_changed"] and not out["returns_to_start"]
     assert out["encircled_cusps"] == [0]
     assert out["joint_start"] == out["joint_end"]
+    assert any("p3y" in n for n in out["notes"])
     q = out["joint_start"]
     # independent: both poses solve the equations at the same joints, and differ
     for pose in (out["start_pose"], out["end_pose"]):
