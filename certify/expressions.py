@@ -22,7 +22,8 @@ _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
 
 
 def _float_lib():
-    return ({n: getattr(math, n) for n in _NAMES}, {"pi": math.pi, "e": math.e}, float)
+    return ({n: getattr(math, n) for n in _NAMES}, {"pi": math.pi, "e": math.e},
+            lambda v, written=None: float(v))
 
 
 def _arb_lib():
@@ -30,9 +31,18 @@ def _arb_lib():
     funcs["asin"] = flint.arb.asin
     funcs["acos"] = flint.arb.acos
 
-    def number(v):
-        # a literal as written: 0.1 is the decimal 1/10, not its float
-        q = Fraction(repr(v)) if isinstance(v, float) else Fraction(v)
+    def number(v, written=None):
+        # a literal as written: 0.1 is the decimal 1/10, not its float, and
+        # 17.5000000000000000001 keeps its last digit (Python's float literal,
+        # and its repr, would not); ints are exact as they are
+        q = None
+        if isinstance(v, float) and written is not None:
+            try:
+                q = Fraction(written.replace("_", ""))
+            except ValueError:
+                q = None
+        if q is None:
+            q = Fraction(repr(v)) if isinstance(v, float) else Fraction(v)
         return flint.arb(q.numerator) / q.denominator
     return funcs, {"pi": flint.arb.pi(), "e": flint.arb(1).exp()}, number
 
@@ -53,8 +63,9 @@ def parse_value(text: str, *, exact: bool = False, angle: bool = False):
         Bring the value into ``[-pi, pi)``.
     """
     funcs, consts, number = _arb_lib() if exact else _float_lib()
+    source = text.strip()
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        tree = ast.parse(source, mode="eval")
     except SyntaxError:
         raise InputError(f"cannot read the value {text!r}; write a number or an "
                          "expression such as asin(1/6) or pi-asin(1/6)")
@@ -64,7 +75,7 @@ def parse_value(text: str, *, exact: bool = False, angle: bool = False):
             return ev(node.body)
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
                 and not isinstance(node.value, bool):
-            return number(node.value)
+            return number(node.value, ast.get_source_segment(source, node))
         if isinstance(node, ast.Name) and node.id in consts:
             return consts[node.id]
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):

@@ -203,6 +203,11 @@ def test_exact_slice_enclosure_holds_the_slice_value():
     assert exact.slice_enclosure("0.5", False) == (0.5, 0.5)
     lo, hi = exact.slice_enclosure("0.1", False)
     assert Fraction(lo) < Fraction(1, 10) < Fraction(hi)
+    # digits beyond a float's are kept: the value is not the float 0.5
+    for text in ("0.50000000000000000001", "-1.2999999999999999999e-1", "2_0.25"):
+        lo, hi = exact.slice_enclosure(text, False)
+        v = Fraction(text.replace("_", ""))
+        assert Fraction(lo) <= v <= Fraction(hi), text
 
 
 @settings(max_examples=80, deadline=None)
