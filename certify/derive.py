@@ -566,18 +566,19 @@ def derive(m: Mechanism) -> Derivation:
 
 
 @lru_cache(maxsize=64)
-def discriminant_factors(m: Mechanism, fixed: tuple = ()) -> tuple:
-    """Factors of the discriminant of the reduced DKP polynomial in the joints.
+def discriminant_factorization(m: Mechanism, fixed: tuple = ()) -> tuple:
+    """``((factor, multiplicity), ...)``: the factors of the discriminant of the
+    reduced DKP polynomial that involve a joint, with their multiplicities.
 
     ``fixed``: ``((joint, Fraction), ...)`` substituted exactly first (a
     slice such as rho1 = 17). The discriminant is taken in ``t = tan(phi/2)``
     (3 DOF) or in the reduced variable (2 DOF) and factorised over Q. For the
     3-RPR slice rho1 = 17 it has a factor of degree 24 in (rho2, rho3) and the
-    square of a factor of degree 4 (the elimination's degeneracy); only
-    factors that involve a joint are returned. Returns () when a reduction is
-    not definite (the discriminant test would not be valid) or when the
-    discriminant would be large: more than two free joints of a 3-DOF
-    mechanism whose DKP coefficients have over 40 terms in all.
+    square of a factor of degree 4 (the elimination's degeneracy): only a
+    factor of odd multiplicity changes the discriminant's sign. Returns ()
+    when a reduction is not definite (the discriminant test would not be
+    valid) or when the discriminant would be large: more than two free joints
+    of a 3-DOF mechanism whose DKP coefficients have over 40 terms in all.
     """
     d = derive(m)
     red = d.reductions[0]
@@ -600,7 +601,12 @@ def discriminant_factors(m: Mechanism, fixed: tuple = ()) -> tuple:
     if disc.is_zero():
         return ()
     jv = [n for v in m.joints for n in var_names(m, v)]
-    return tuple(f for f, _ in disc.factor()[1] if uses(f, jv))
+    return tuple((f, int(e)) for f, e in disc.factor()[1] if uses(f, jv))
+
+
+def discriminant_factors(m: Mechanism, fixed: tuple = ()) -> tuple:
+    """The factors of :func:`discriminant_factorization`, without multiplicities."""
+    return tuple(f for f, _ in discriminant_factorization(m, fixed))
 
 
 @lru_cache(maxsize=32)

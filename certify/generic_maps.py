@@ -74,7 +74,8 @@ from numba import prange
 
 from . import exact, fibre as fb, intervals as ia
 from .boxes import JOINT, WORKSPACE
-from .derive import characteristic_surfaces_trig, derive, diff, discriminant_factors
+from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
+                     discriminant_factors)
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
 from .jit import jit, pjit
 
@@ -845,40 +846,12 @@ def region_kernels(mech, region):
     return _pack(mech, fixed), value, odd_factors(mech, fixed)
 
 
-_ODD: dict = {}
-
-
 def odd_factors(mech, fixed) -> np.ndarray:
     """Which factors of :func:`certify.derive.discriminant_factors` (in its order)
-    have odd multiplicity in the DKP discriminant: only these change its sign.
-
-    The discriminant is computed again here as ``discriminant_factors`` computes
-    it (that function returns the factors without multiplicities)."""
-    key = (mech, fixed)
-    if key not in _ODD:
-        factors = discriminant_factors(mech, fixed)
-        odd = np.zeros(len(factors), dtype=np.bool_)
-        if factors:
-            from .derive import t_context, tan_half as tan_half_poly
-            red = derive(mech).reductions[0]
-            if mech.dof == 3:
-                ctx = t_context(mech)
-                P, var = tan_half_poly(red.G, mech, ctx), "t"
-            else:
-                ctx, P, var = red.G.context(), red.G, red.var
-            if fixed:
-                import flint
-                vals = dict(fixed)
-                subs = [ctx.constant(flint.fmpq(vals[n].numerator, vals[n].denominator))
-                        if n in vals else ctx.gen(i) for i, n in enumerate(ctx.names())]
-                P = P.compose(*subs, ctx=ctx)
-            mult = {}
-            for f, e in P.discriminant(var).factor()[1]:
-                mult[str(f)] = e
-            for k, f in enumerate(factors):
-                odd[k] = mult.get(str(f), 1) % 2 == 1
-        _ODD[key] = odd
-    return _ODD[key]
+    have odd multiplicity in the DKP discriminant: only these change its sign
+    (:func:`certify.derive.discriminant_factorization`, cached there)."""
+    return np.array([e % 2 == 1 for _, e in discriminant_factorization(mech, fixed)],
+                    dtype=np.bool_)
 
 
 _EXTRA: dict = {}
