@@ -292,11 +292,6 @@ def run_design(spec: AtlasSpec, values: dict, *, numba_threads: int | None = Non
         if prev is not None:
             import numba
             numba.set_num_threads(prev)
-        if mech is not None:
-            # octree.generic caches one pipeline per mechanism for the life of
-            # the process; a worker sees thousands of designs, each used once
-            from . import generic
-            generic._PIPELINES.pop(hash(mech), None)
     row["seconds"] = time.perf_counter() - t0
     row["worker"] = _worker_name()
     row["finished"] = time.time()

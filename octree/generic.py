@@ -19,6 +19,8 @@ Labels
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import math
 from dataclasses import dataclass
 
@@ -564,15 +566,19 @@ class Pipeline:
         return out
 
 
-_PIPELINES: dict = {}
+#: pipelines kept per process (an atlas worker sees thousands of designs, each
+#: used once; a session works on a few mechanisms at a time)
+PIPELINE_CACHE = 8
 
 
+@lru_cache(maxsize=PIPELINE_CACHE)
 def pipeline(mech: Mechanism) -> Pipeline:
-    """The (cached) pipeline of a mechanism."""
-    key = mech          # the object (field-wise equality), not its hash
-    if key not in _PIPELINES:
-        _PIPELINES[key] = Pipeline(mech)
-    return _PIPELINES[key]
+    """The (cached) pipeline of a mechanism.
+
+    Cached by the mechanism itself (field-wise equality decides, the hash only
+    buckets), at most :data:`PIPELINE_CACHE` of them, least recently used out.
+    """
+    return Pipeline(mech)
 
 
 def _resolve(meta):

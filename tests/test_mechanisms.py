@@ -341,3 +341,12 @@ def test_a_reduction_that_is_not_definite_gets_no_discriminant_test(tmp_path):
     assert not any(r.definite for r in derive(m).reductions)
     assert discriminant_factors(m, (("rho1", Fraction(17)),)) == ()
     assert all(r.definite for r in derive(load("3rpr")).reductions)
+
+
+def test_pipelines_are_cached_by_mechanism_and_bounded():
+    from octree.generic import PIPELINE_CACHE, pipeline
+    fb = load("fivebar")
+    assert pipeline(fb) is pipeline(load("fivebar"))      # equal mechanisms share one
+    for k in range(PIPELINE_CACHE + 2):                    # an atlas: many designs, once each
+        pipeline(fb.with_params({"d": f"{4 + k}/5"}))
+    assert pipeline.cache_info().currsize <= PIPELINE_CACHE
