@@ -77,6 +77,7 @@ from .boxes import JOINT, WORKSPACE
 from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
                      discriminant_factors)
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
+from .maps import leaf_box
 from .jit import jit, pjit
 
 #: sub-box levels below a leaf that its proofs may use (2D, 3D)
@@ -588,27 +589,6 @@ def _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K
 
 
 # --- kernels: leaves of a map ------------------------------------------------------
-@jit
-def _leaf_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi):
-    """Closed box of leaf ``i`` (the fast map's floats), one ulp wider at the
-    ends of periodic axes with ``per[d]`` (:func:`certify.maps._cert_box`)."""
-    for j in range(3):
-        blo[j] = flo[j]
-        bhi[j] = fhi[j]
-    for d in range(axes.shape[0]):
-        w = (hi[d] - lo[d]) / (2.0 ** level)
-        k = coords[i, d]
-        a = lo[d] + k * w
-        b = lo[d] + (k + 1) * w
-        if per[d]:
-            if a == lo[d]:
-                a = ia.round_down(a)
-            if b == hi[d]:
-                b = ia.round_up(b)
-        blo[axes[d]] = a
-        bhi[axes[d]] = b
-
-
 @pjit
 def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, roles, owner,
                  dlo, dhi, branches, msign, ndof, eb, etab, odd, K, budget, use_sc, strong,
@@ -641,7 +621,7 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
         node = np.zeros(3, dtype=np.int64)
         res = np.zeros(4, dtype=np.int64)
         for i in range(blk * 64, min(L, (blk + 1) * 64)):
-            _leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
+            leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
             V[:, :] = 0.0
             M[:, :] = 0.0
             W[:, :] = 0.0
@@ -682,7 +662,7 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
         node = np.zeros(3, dtype=np.int64)
         modes = np.zeros(3, dtype=np.int64)
         seen = np.zeros((2 ** n + 1, 3), dtype=np.int64)
-        _leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
+        leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
         out[i] = False
         for p in range(2 ** n + 1):
             corner = (p - 1) if p > 0 else 2 ** n

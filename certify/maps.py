@@ -63,19 +63,18 @@ STATUS_NAMES = {CERTIFIED: "certified", UNDECIDED: "undecided",
 
 # --- kernels ---------------------------------------------------------------------
 @jit
-def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
+def leaf_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi):
     """Closed box of leaf ``i``: the fast map's floats; ends at the domain's
-    edge on an axis with ``per[d]`` widened by one ulp (module notes)."""
+    edge on an axis with ``per[d]`` widened by one ulp (module notes). The one
+    leaf box of both provers (this module's and :mod:`certify.generic_maps`)."""
     for j in range(3):
         blo[j] = flo[j]
         bhi[j] = fhi[j]
-        mid[j] = 0.5 * flo[j] + 0.5 * fhi[j]
     for d in range(axes.shape[0]):
         w = (hi[d] - lo[d]) / (2.0 ** level)
         k = coords[i, d]
         a = lo[d] + k * w
         b = lo[d] + (k + 1) * w
-        mid[axes[d]] = lo[d] + (k + 0.5) * w
         if per[d]:
             if a == lo[d]:
                 a = ia.round_down(a)
@@ -83,6 +82,17 @@ def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
                 b = ia.round_up(b)
         blo[axes[d]] = a
         bhi[axes[d]] = b
+
+
+@jit
+def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
+    """:func:`leaf_box`, and its centre (the fast map's sample point) in ``mid``."""
+    leaf_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi)
+    for j in range(3):
+        mid[j] = 0.5 * flo[j] + 0.5 * fhi[j]
+    for d in range(axes.shape[0]):
+        w = (hi[d] - lo[d]) / (2.0 ** level)
+        mid[axes[d]] = lo[d] + (coords[i, d] + 0.5) * w
 
 
 @jit
