@@ -553,6 +553,17 @@ def _locate_by_label(m: Map, region_of_leaf, regions, kin, X, leaf, csr):
     return out
 
 
+def _partner(seen, evidence, region, rid, q, pose, other, **extra):
+    """Count partner region ``rid`` of basic region ``region`` and keep one piece
+    of evidence per pair (the joint point, the pose and the other DKP solution)."""
+    seen[rid] = seen.get(rid, 0) + 1
+    if (region, rid) not in {(e["region"], e["partner"]) for e in evidence}:
+        evidence.append({"region": region, "partner": rid,
+                         "joint_point": [float(v) for v in q],
+                         "pose": [float(v) for v in pose],
+                         "other_pose": [float(v) for v in other], **extra})
+
+
 def overlap_evidence(m: Map, region_of_leaf, regions, samples: int = 48, seed: int = 0,
                      kin=None, graph=None):
     """Partners of each basic region from the DKP of sampled poses (module notes).
@@ -629,13 +640,7 @@ def overlap_evidence(m: Map, region_of_leaf, regions, samples: int = 48, seed: i
                 if rid < 0:
                     pending.append((i, same[k], leaf[k]))
                     continue  # the other solution lies in a boundary leaf
-                rid = int(rid)
-                seen[rid] = seen.get(rid, 0) + 1
-                if (br.id, rid) not in {(e["region"], e["partner"]) for e in evidence}:
-                    evidence.append({"region": br.id, "partner": rid,
-                                     "joint_point": [float(v) for v in Q[i]],
-                                     "pose": [float(v) for v in P[i]],
-                                     "other_pose": [float(v) for v in same[k]]})
+                _partner(seen, evidence, br.id, int(rid), Q[i], P[i], same[k])
         if pending and not seen:
             if csr is None:
                 src, nb = graph if graph is not None else leaf_graph(m)
@@ -647,14 +652,7 @@ def overlap_evidence(m: Map, region_of_leaf, regions, samples: int = 48, seed: i
             for (i, x, _), rid in zip(pending, rid2):
                 if rid < 0:
                     continue
-                rid = int(rid)
-                seen[rid] = seen.get(rid, 0) + 1
-                if (br.id, rid) not in {(e["region"], e["partner"]) for e in evidence}:
-                    evidence.append({"region": br.id, "partner": rid,
-                                     "joint_point": [float(v) for v in Q[i]],
-                                     "pose": [float(v) for v in P[i]],
-                                     "other_pose": [float(v) for v in x],
-                                     "located": "by label"})
+                _partner(seen, evidence, br.id, int(rid), Q[i], P[i], x, located="by label")
             unlocated += int((rid2 < 0).sum())
             if not seen:
                 unread.append(br.id)
