@@ -1,0 +1,260 @@
+"""Compiled bank kernels (certify.codegen) against the interpreter and exact values.
+
+The interpreter (:func:`certify.codegen.interpret`: power tables and a term
+loop, what the box tests compute) is the reference beside the generated code;
+exact values come from the bank's own flint polynomials evaluated in rationals
+at float points of each box (corners, centre, random points). Both slices of
+the paper fix y = l2 sin(alpha2) = 1/2 (y = 0.5 in the workspace, alpha2 =
+asin(1/6) in the joint space, where y = 3/6 exactly), so the exact values are
+those of the polynomials at y = 1/2.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import flint
+import numpy as np
+import pytest
+
+from certify import codegen
+from certify.algebra import PolyBank, bank_polynomials, kernel_polynomials, slice_bank
+from certify.geometry import Geometry
+
+#: the compiled enclosure is never wider than the interpreter's by more than this
+#: factor (plus SLACK of the enclosure's magnitude, for the few ulps by which two
+#: evaluation orders round differently on a point box); the generator admits no
+#: order wider than codegen.MAX_RATIO = 2 on its sample boxes
+FACTOR = 3.0
+SLACK = 2.0 ** -40
+
+BANKS = {
+    "workspace y=0.5": (0, "y=0.5", 0.5),
+    "joint alpha2=asin(1/6)": (1, "alpha2=asin(1/6)", 0.5),
+}
+
+
+def _bank(space, slice_text):
+    return slice_bank(space, slice_text, Geometry())
+
+
+def _exact_polys(space):
+    return bank_polynomials(Geometry(), space)
+
+
+def _fq(v: float):
+    n, d = float(v).as_integer_ratio()
+    return flint.fmpq(n, d)
+
+
+def _points(lo, hi, rng, extra=2):
+    """Float points of a box: its corners, its centre and ``extra`` random points."""
+    nv = lo.shape[0]
+    pts = []
+    for m in range(2 ** nv):
+        pts.append(np.where([(m >> j) & 1 for j in range(nv)], hi, lo))
+    pts.append(np.clip(0.5 * lo + 0.5 * hi, lo, hi))
+    for _ in range(extra):
+        pts.append(np.clip(lo + (hi - lo) * rng.uniform(0, 1, nv), lo, hi))
+    return pts
+
+
+def _contains(lo, hi, q):
+    return (lo == -math.inf or _fq(lo) <= q) and (hi == math.inf or q <= _fq(hi))
+
+
+def special_boxes(bank, rng, n_random=150):
+    """(lo, hi), (N, nv): random boxes of the domain and the special ones."""
+    dom = codegen.default_domain(bank.names)
+    L, H = codegen.sample_boxes(dom, n_random, seed=int(rng.integers(1 << 30)))
+    lo, hi = list(L.T), list(H.T)
+    nv = len(dom)
+    mid = np.array([(a + b) / 2 for a, b in dom])
+    for box in (
+        (mid, mid),                                            # a point
+        (np.zeros(nv), np.zeros(nv)),                          # the point 0
+        (-np.full(nv, 0.0), np.full(nv, 0.0)),                 # -0.0 ends
+        (np.full(nv, -1e-3), np.full(nv, 1e-3)),               # straddles 0
+        (np.full(nv, -1.0), np.full(nv, 1.0)),
+        (np.full(nv, 5e-324), np.full(nv, 1e-300)),            # subnormal / tiny
+        (np.full(nv, -1e-300), np.full(nv, -5e-324)),
+        (np.full(nv, 1e6), np.full(nv, 1e6 + 1)),              # large, cancellation
+        (np.full(nv, -1e12), np.full(nv, 1e12)),
+        (np.full(nv, 1e30), np.full(nv, 2e30)),
+        (np.full(nv, 1e100), np.full(nv, 1e101)),              # beyond the fast path
+        (np.full(nv, -1e300), np.full(nv, 1e300)),             # overflow
+    ):
+        lo.append(np.asarray(box[0], float))
+        hi.append(np.asarray(box[1], float))
+    for _ in range(20):                                        # one axis thin, others wide
+        a, b = codegen.sample_boxes(dom, 1, seed=int(rng.integers(1 << 30)))
+        j = int(rng.integers(nv))
+        b[j] = a[j]
+        lo.append(a[:, 0])
+        hi.append(b[:, 0])
+    return np.array(lo), np.array(hi)
+
+
+@pytest.fixture(scope="module")
+def compiled():
+    return {name: codegen.compile_bank(_bank(sp, sl)) for name, (sp, sl, _) in BANKS.items()}
+
+
+@pytest.mark.parametrize("name", list(BANKS))
+def test_compiled_contains_exact_values(name, compiled, rng):
+    # every exact value at points of each box lies in the compiled enclosure
+    space, sl, _ = BANKS[name]
+    bank = _bank(space, sl)
+    cb = compiled[name]
+    polys, names = _exact_polys(space)
+    lo, hi = special_boxes(bank, rng, n_random=60)
+    OL, OH = cb.enclose(lo, hi)
+    IL, IH = codegen.interpret(bank, lo, hi)
+    checked = 0
+    for i in range(lo.shape[0]):
+        for p in _points(lo[i], hi[i], rng):
+            if not np.all(np.isfinite(p)) or np.max(np.abs(p)) > 1e30:
+                continue            # exact values of degree-8 polynomials at 1e100: skip
+            args = [_fq(v) for v in p]
+            args[1] = flint.fmpq(1, 2)        # y, the slice's exact value
+            for k, poly in enumerate(polys):
+                q = poly(*args)
+                assert _contains(OL[i, k], OH[i, k], q), (name, i, k, lo[i], hi[i])
+                assert _contains(IL[i, k], IH[i, k], q)
+                checked += 1
+    assert checked > 1000
+
+
+@pytest.mark.parametrize("name", list(BANKS))
+def test_compiled_not_much_wider_than_interpreted(name, compiled, rng):
+    space, sl, _ = BANKS[name]
+    bank = _bank(space, sl)
+    cb = compiled[name]
+    lo, hi = special_boxes(bank, rng, n_random=3000)
+    OL, OH = cb.enclose(lo, hi)
+    IL, IH = codegen.interpret(bank, lo, hi)
+    fin = np.isfinite(IL) & np.isfinite(IH)
+    # an unbounded interpreted end allows anything; a finite one must be matched
+    assert np.all(np.isfinite(OL[fin]) & np.isfinite(OH[fin]))
+    wc, wi = (OH - OL)[fin], (IH - IL)[fin]
+    mag = np.maximum(np.abs(IL), np.abs(IH))[fin]
+    assert np.all(wc <= FACTOR * wi + SLACK * mag)
+    # and it is tighter on most boxes: the choice of evaluation order pays
+    assert np.median(wc / np.maximum(wi, 1e-300)) <= 1.0
+
+
+@pytest.mark.slow        # two cold compilations of the 3D banks: 10-25 s on 2 shared cores
+def test_full_banks_contain_exact_values(rng):
+    # the 3D banks (y free): compiled inside the exact values, not much wider
+    for space in (0, 1):
+        bank = kernel_polynomials(Geometry())[space]
+        cb = codegen.compile_bank(bank)
+        polys, _ = bank_polynomials(Geometry(), space)
+        lo, hi = special_boxes(bank, rng, n_random=25)
+        OL, OH = cb.enclose(lo, hi)
+        IL, IH = codegen.interpret(bank, lo, hi)
+        for i in range(lo.shape[0]):
+            for p in _points(lo[i], hi[i], rng, extra=1):
+                if np.max(np.abs(p)) > 1e30:
+                    continue
+                args = [_fq(v) for v in p]
+                for k, poly in enumerate(polys):
+                    assert _contains(OL[i, k], OH[i, k], poly(*args)), (space, i, k)
+        fin = np.isfinite(IL) & np.isfinite(IH)
+        mag = np.maximum(np.abs(IL), np.abs(IH))[fin]
+        assert np.all((OH - OL)[fin] <= FACTOR * (IH - IL)[fin] + SLACK * mag)
+
+
+def test_outside_the_fast_path_is_the_interpreter(compiled):
+    # NaN (empty), infinite, reversed and huge boxes go to the interpreter: same bounds
+    bank = _bank(0, "y=0.5")
+    cb = compiled["workspace y=0.5"]
+    M = cb.safe_magnitude
+    assert 1e10 < M < math.inf
+    lo = np.array([[math.nan] * 4, [-math.inf, 0.5, 0.0, 0.0],
+                   [1.0, 0.5, 0.5, 0.5], [2 * M, 0.5, 0.0, 0.1], [-1.0, 0.5, -1.0, -1.0]])
+    hi = np.array([[math.nan] * 4, [1.0, 0.5, 1.0, 1.0],
+                   [0.0, 0.5, 0.6, 0.6], [3 * M, 0.5, 0.5, 0.2], [1.0, 0.5, 1.0, 1.0]])
+    OL, OH = cb.enclose(lo, hi)
+    IL, IH = codegen.interpret(bank, lo, hi)
+    np.testing.assert_array_equal(OL[:4], IL[:4])
+    np.testing.assert_array_equal(OH[:4], IH[:4])
+    assert np.all(np.isnan(OL[0]))            # the empty box gives the empty set
+    # the last box is an ordinary one: the fast path (not the same code)
+    assert np.all(OL[4] <= OH[4])
+
+
+def test_enclose_refuses_bad_shapes(compiled):
+    cb = compiled["joint alpha2=asin(1/6)"]
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        cb.enclose(np.zeros((4, 2)), np.zeros((4, 2)))
+
+
+def _tiny_bank(c=3):
+    R = flint.fmpq_mpoly_ctx.get(("u", "w"), "lex")
+    u, w = R.gens()
+    return PolyBank.from_flint([u ** 3 - c * u * w + flint.fmpq(1, 3), 2 * w ** 2 - u],
+                               ("u", "w"))
+
+
+def test_disk_cache_reused_and_keyed_by_content(tmp_path, monkeypatch):
+    monkeypatch.setenv("UDOM_KERNEL_DIR", str(tmp_path))
+    bank = _tiny_bank()
+    first = codegen.compile_bank(bank)
+    assert first.generated and os.path.dirname(first.path) == str(tmp_path)
+    assert first.forms and first.rigorous
+    box = (np.array([[0.5, -0.25]]), np.array([[0.75, 0.5]]))
+    expect = first.enclose(*box)
+    codegen.forget(first.key)
+
+    def no_codegen(*a, **k):
+        raise AssertionError("generated again")
+    monkeypatch.setattr(codegen, "generate_source", no_codegen)
+    again = codegen.compile_bank(bank)
+    assert not again.generated and again.key == first.key and again.path == first.path
+    got = again.enclose(*box)
+    np.testing.assert_array_equal(got[0], expect[0])
+    np.testing.assert_array_equal(got[1], expect[1])
+    assert codegen.compile_bank(bank) is again          # in memory: the same object
+    monkeypatch.undo()
+    monkeypatch.setenv("UDOM_KERNEL_DIR", str(tmp_path))
+    # one coefficient's enclosure moved by one ulp: a new key, a new module
+    chi = bank.chi.copy()
+    chi[0] = np.nextafter(chi[0], np.inf)
+    moved = PolyBank(bank.names, bank.exps, bank.clo, chi, bank.coef, bank.offsets, bank.dmax)
+    other = codegen.compile_bank(moved)
+    assert other.key != first.key and other.generated
+    assert codegen.compile_bank(_tiny_bank(c=4)).key not in (first.key, other.key)
+    # the naive kernel is keyed apart and says it is not rigorous
+    naive = codegen.compile_bank(bank, rigorous=False)
+    assert naive.key != first.key and not naive.rigorous
+    # written atomically: no temporary file is left
+    assert not list(tmp_path.glob(".tmp-*"))
+    assert len(list(tmp_path.glob("udom_kernel_*.py"))) == 4
+    for k in (first.key, other.key, naive.key):
+        codegen.forget(k)
+
+
+def test_rounding_is_outward_on_exact_sums():
+    # 1/3 is not a float: the bank's enclosure of it is used, never the nearest float
+    R = flint.fmpq_mpoly_ctx.get(("u",), "lex")
+    (u,) = R.gens()
+    bank = PolyBank.from_flint([u * flint.fmpq(1, 3), u * u * 3 - u * u * 2], ("u",))
+    cb = codegen.compile_bank(bank)
+    OL, OH = cb.enclose(np.array([[3.0], [0.1]]), np.array([[3.0], [0.1]]))
+    assert OL[0, 0] < 1.0 < OH[0, 0]               # exactly 1 inside, strictly
+    q = _fq(0.1) ** 2                              # u^2 at the float 0.1
+    assert _contains(OL[1, 1], OH[1, 1], q) and OL[1, 1] < OH[1, 1]
+
+
+def test_naive_kernel_agrees_and_is_marked():
+    # the benchmarks' roofline kernel: no rounding, so its bounds lie inside the
+    # rigorous ones on ordinary boxes
+    bank = _bank(1, "alpha2=asin(1/6)")
+    rig = codegen.compile_bank(bank)
+    naive = codegen.compile_bank(bank, rigorous=False)
+    assert not naive.rigorous and rig.rigorous
+    L, H = codegen.sample_boxes(codegen.default_domain(bank.names), 500, seed=5)
+    a = rig.enclose(L.T, H.T)
+    b = naive.enclose(L.T, H.T)
+    assert np.all(a[0] <= b[0]) and np.all(b[1] <= a[1])
