@@ -700,3 +700,27 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
         stack[n + 1, 0], stack[n + 1, 1] = p0, mid
         n += 2
     return True
+
+
+@jit
+def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, plo, phi):
+    """The fibre test (:func:`fibre_test`) over the joint box ``[blo, bhi]``.
+
+    ``bk, ints, roles, owner``: a mechanism's packed kernels (:func:`pack`,
+    ``bk`` as :func:`certify.generic_maps._args` gives it); ``dlo, dhi`` the
+    domains, the reduced angle's rounded outwards; ``budget`` the evaluations
+    allowed; ``blo, bhi`` the joints in the mechanism's order;
+    ``V`` (nv x 2), ``B`` (2 dof x 2), ``plo, phi`` (nv x dmax + 1) scratch.
+    True when the DKP count, and its split by the sign of det A, is proved
+    constant on the closed box (module notes, "The DKP count test"). This is
+    the entry point for a prover that knows its joint box but not the
+    mechanism's leaves: the RPR-2PRR's (:func:`certify.maps.jt_box_signs`),
+    where the sign of its discriminant (eq. 11) is not decided.
+    """
+    ndof = ints[H_DOF]
+    V[:, :] = 0.0
+    B[:, :] = 0.0
+    for j in range(ndof):
+        set_variable(V, roles, owner, ndof + j, blo[j], bhi[j])
+        B[ndof + j, 0], B[ndof + j, 1] = blo[j], bhi[j]
+    return fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False, budget, B)

@@ -39,6 +39,7 @@ the slice, proved off the discriminant itself (:func:`_prove_counts`).
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -48,7 +49,7 @@ from numba import prange
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from . import exact, intervals as ia
+from . import exact, fibre as fb, intervals as ia
 from .adjacency import leaf_graph
 from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
 from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
@@ -97,24 +98,150 @@ def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
 
 @jit
 def _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work):
+    """The signs of :mod:`certify.boxes` (the thin points of the straddle test)."""
     if space == WORKSPACE:
         return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
     return jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
 
 
+#: value of the third joint sign where the fibre test, not the sign of eq. (11),
+#: proves the DKP count constant on the box (module notes)
+FIBRE = 2
+#: evaluations of the fibre test per joint box (fast map and certifier alike:
+#: a leaf the fast map accepts is one the certifier proves)
+JOINT_FIBRE_BUDGET = fb.FIBRE_BUDGET
+
+
+@jit
+def sin_open_sign(A):
+    """Sign of ``sin`` on the angle interval ``A`` minus a face at the angle 0.
+
+    ``ia.sign(ia.sin(A))``, except on a box with one end exactly 0 (the float
+    0 is the real 0) and the other end in ``(-pi, pi)`` (a float ``<= pi_f <
+    pi`` in size): there ``sin`` is non-zero on the box minus that face, with
+    the sign of the other end. The face lies on the serial singularity
+    ``sin alpha3 = 0``, where the working mode is not defined. A thin interval
+    is left as it is (0 at the angle 0).
+    """
+    s = ia.sign(ia.sin(A))
+    if s != 0 or A[0] == A[1]:
+        return s
+    if A[0] == 0.0 and A[1] <= math.pi:
+        return 1
+    if A[1] == 0.0 and A[0] >= -math.pi:
+        return -1
+    return 0
+
+
+@jit
+def jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+                 fowner, fdlo, fdhi, fbudget, fs):
+    """The RPR-2PRR's joint box test, of the fast map and of the certifier alike.
+
+    :func:`certify.boxes.jt_signs`, then two decisions it leaves open (issue 12,
+    item 3):
+
+    * the sign of ``sin alpha3`` on a box with a face on ``alpha3 = 0``, from
+      the box minus that face (:func:`sin_open_sign`);
+    * where the sign of eq. (11) is not decided, the DKP count on the fibre:
+      :func:`certify.fibre.joint_box_fibre` proves that no joint point of the
+      closed box has a real double root of ``f(phi)`` (the DKP equation of
+      docs/model.md, ``phi`` on the whole circle, derived for
+      ``certify/mechanisms/rpr2prr.toml``): the real roots then stay simple
+      and move continuously on the connected box, so their number is
+      constant (and alternates in the sign of det A, fact 6). The third sign
+      is then :data:`FIBRE`. This decides the boxes on a curve where eq. (11)
+      vanishes at a complex double root (``f`` has no real root there: the
+      four roots are ``z, z, conj z, conj z``), or is small without vanishing
+      (beyond a cusp), which no sign of the discriminant can.
+
+    The fibre test excludes a real double root piece by piece in ``phi``:
+    ``f`` or ``df/dphi`` enclosed away from 0 on each piece (centred form in
+    the box's joints). Rejected: an interval Sturm or Descartes count of the
+    quartic in ``t = tan(phi/2)``: its sequences divide by interval leading
+    coefficients that contain 0 near the root at ``phi = pi`` and widen
+    geometrically with the degree on a box, and it needs the separate
+    count at ``t = infinity``, while the exclusion on the circle needs
+    neither and is already the proof of the generic mechanisms
+    (:mod:`certify.fibre`). A real double root in the box (the count may
+    change) fails it by design. ``fbk ... fbudget`` are :func:`fibre_kernels`
+    (a zero budget skips the fibre test), ``fs`` the scratch of
+    :func:`fibre_scratch`.
+    """
+    s0, s1, s2 = jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+    if s1 == 0:
+        s1 = sin_open_sign((blo[2], bhi[2]))
+    if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, be, bl, bh, offs, dmax,
+                                                     work):
+        if fb.joint_box_fibre(fbk, fints, froles, fowner, fdlo, fdhi, fbudget, blo, bhi,
+                              fs[0], fs[1], fs[2], fs[3]):
+            s2 = FIBRE
+    return s0, s1, s2
+
+
+@jit
+def _disc_changes(blo, bhi, g, be, bl, bh, offs, dmax, work):
+    """Does eq. (11) take two proved signs at corners of the joint box?
+
+    The count then differs between two points of the box (disc < 0 is two
+    real DKP solutions, disc > 0 none or four) and the fibre test cannot
+    pass: skipping it saves its budget on the boxes of a true boundary. An
+    order of work, never a proof (a box it skips is left undecided).
+    """
+    p = np.empty(3)
+    pos = False
+    neg = False
+    for k in range(8):
+        dup = False
+        for j in range(3):
+            up = (k >> j) & 1
+            if up and blo[j] == bhi[j]:
+                dup = True
+            p[j] = bhi[j] if up else blo[j]
+        if dup:
+            continue
+        d = jt_signs(p, p, p, g, be, bl, bh, offs, dmax, work)[2]
+        pos = pos or d > 0
+        neg = neg or d < 0
+        if pos and neg:
+            return True
+    return False
+
+
+@jit
+def fibre_scratch(froles, fints, fdmax):
+    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi)."""
+    nv = froles.shape[0]
+    return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
+            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)))
+
+
+@jit
+def box_signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+              fowner, fdlo, fdhi, fbudget, fs):
+    """The three proved signs of a box: :func:`certify.boxes.ws_signs` for the
+    workspace, :func:`jt_box_signs` for the joint space."""
+    if space == WORKSPACE:
+        return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+    return jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+                        fowner, fdlo, fdhi, fbudget, fs)
+
+
 @pjit
 def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
-                dmax, out):
-    """Three proved signs of every leaf box (see :mod:`certify.boxes`)."""
+                dmax, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, out):
+    """Three proved signs of every leaf box (:func:`box_signs`)."""
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
         work = scratch(4 if space == WORKSPACE else 3, dmax)
+        fs = fibre_scratch(froles, fints, fbk[4])
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-            s = _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+            s = box_signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints,
+                          froles, fowner, fdlo, fdhi, fbudget, fs)
             out[i, 0] = s[0]
             out[i, 1] = s[1]
             out[i, 2] = s[2]
@@ -244,9 +371,43 @@ def _kernel_args(m, levels=None, coords=None, widen=False, bank=None, fixed=None
             bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax)
 
 
+_FIBRE_KERNELS: dict = {}
+
+
+def fibre_kernels(geom, budget: int = JOINT_FIBRE_BUDGET):
+    """The fibre test's kernels for a geometry: the arguments ``fbk, fints, froles,
+    fowner, fdlo, fdhi, fbudget`` of :func:`jt_box_signs`, as a tuple.
+
+    The DKP equation is the generic derivation's (:func:`certify.derive.derive`)
+    of the built-in ``rpr2prr`` with the geometry's exact rationals; ``phi``
+    runs over ``[-pi, pi]`` rounded outwards (the float domain misses
+    ``(pi_f, pi]``). Cached per geometry. ``budget=0``: the box test without
+    the fibre test.
+    """
+    key = tuple(geom.as_fractions())
+    if key not in _FIBRE_KERNELS:
+        from .derive import derive
+        from .geometry import NAMES
+        from .mechanism import load
+        mech = load("rpr2prr").with_params({n: str(v) for n, v in zip(NAMES, key)})
+        k = fb.pack(derive(mech))
+        lo, hi = k.lo.copy(), k.hi.copy()
+        for j, v in enumerate(mech.variables):
+            if v.is_angle:
+                lo[j], hi[j] = ia.round_down(-math.pi), ia.round_up(math.pi)
+        b = k.bank
+        _FIBRE_KERNELS[key] = ((b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints,
+                               k.roles, k.owner, lo, hi)
+    return _FIBRE_KERNELS[key] + (np.int64(budget),)
+
+
 def leaf_signs(m, levels=None, coords=None, widen=False, *, bank=None,
-               fixed=None) -> np.ndarray:
+               fixed=None, fibre: bool = True) -> np.ndarray:
     """(L, 3) proved signs of the leaves of ``m`` (or of the given boxes).
+
+    The box test is :func:`box_signs`: a joint box's third sign is the sign of
+    eq. (11), or :data:`FIBRE` where the fibre test proves the DKP count
+    constant instead (``fibre=False``: the discriminant's sign only).
 
     ``widen``: widen the boxes at the ends of periodic axes by one ulp.
     ``bank``: another polynomial bank than the map's own :func:`map_bank`
@@ -257,12 +418,13 @@ def leaf_signs(m, levels=None, coords=None, widen=False, *, bank=None,
     """
     args = _kernel_args(m, levels, coords, widen, bank, fixed)
     out = np.empty((args[1].shape[0], 3), dtype=np.int8)
-    _leaf_signs(*args, out)
+    _leaf_signs(*args, *fibre_kernels(m.geom, JOINT_FIBRE_BUDGET if fibre else 0), out)
     return out
 
 
 def disc_nonzero(space: int, signs: np.ndarray) -> np.ndarray:
-    """Leaves on which the DKP discriminant is proved non-zero."""
+    """Leaves on which the DKP count is proved constant: the DKP discriminant
+    proved non-zero, or (joint) the fibre test passed (:data:`FIBRE`)."""
     if space == WORKSPACE:
         return (signs[:, 0] == 1) & (signs[:, 1] != 0) & (signs[:, 2] != 0)
     return signs[:, 2] != 0

@@ -16,9 +16,13 @@ centre:
   enclosure of S_C that excludes 0 (docs/model.md fact 3: off S_P and S_C the DKP
   discriminant keeps its sign, so the count and the det A signs of the
   solutions are constant on the box).
-* joint: the mode from ``cos alpha2`` and ``sin alpha3`` excluding 0; ``dkp``,
-  ``dkp_pos``, ``dkp_neg`` from an enclosure of the joint discriminant
-  (eq. 11) excluding 0.
+* joint: the mode from ``cos alpha2`` and ``sin alpha3`` excluding 0 (``sin
+  alpha3`` on the box minus a face on ``alpha3 = 0``, where the mode is not
+  defined); ``dkp``, ``dkp_pos``, ``dkp_neg`` from an enclosure of the joint
+  discriminant (eq. 11) excluding 0 or, where it does not, from the fibre
+  test: no joint point of the box has a real double DKP root
+  (:func:`certify.maps.jt_box_signs`; it accepts the boxes on a curve where
+  eq. 11 vanishes at a complex double root, which the sign of eq. 11 cannot).
 
 Point samples alone are not used to accept a box: on the y = 1/2 slice the
 four corners and the centre of the root box all have S_C > 0 although
@@ -36,10 +40,11 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from certify.boxes import BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
+from certify.boxes import BLOCK, JOINT, WORKSPACE, scratch
 from certify.geometry import Geometry
 from certify.jit import jit, pjit
 from certify.labels import jt_code, signs_bits, ws_code
+from certify.maps import box_signs, fibre_scratch
 
 from .model import _jt_fields, _jt_fields_count, _points, _ws_fields, _ws_fields_count
 
@@ -88,12 +93,14 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 @pjit
 def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, offs,
-              dmax, proven):
+              dmax, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, proven):
     """Uniformity bits of every box of one level (parallel over boxes).
 
     The bank (be, blo_c, bhi_c, offs) holds the forms of S_P and S_C for the
     workspace, of the joint discriminant for the joint space
-    (:func:`certify.algebra.kernel_polynomials`).
+    (:func:`certify.algebra.kernel_polynomials`); ``fbk ... fbudget`` are the
+    fibre test's kernels (:func:`certify.maps.fibre_kernels`). The box test is
+    the certifier's (:func:`certify.maps.box_signs`).
     """
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
@@ -101,12 +108,11 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, of
         bhi = np.empty(3)
         c = np.empty(3)
         work = scratch(4 if space == WORKSPACE else 3, dmax)
+        fs = fibre_scratch(froles, fints, fbk[4])
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-            if space == WORKSPACE:
-                s = ws_signs(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
-            else:
-                s = jt_signs(blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work)
+            s = box_signs(space, blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work, fbk,
+                          fints, froles, fowner, fdlo, fdhi, fbudget, fs)
             proven[i] = signs_bits(space, s[0], s[1], s[2])
 
 

@@ -19,6 +19,7 @@ from certify.algebra import slice_bank
 from certify.errors import InputError
 from certify.geometry import Geometry
 from certify.labels import FULL
+from certify.maps import fibre_kernels
 
 from .labels import _centre_codes, _classify, _sample
 from .maps import Map
@@ -271,6 +272,34 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
         time.perf_counter() - t0
 
 
+def box_test(region: Region, geom: Geometry):
+    """``(classify, label, full)``: the RPR-2PRR's box test of a region, as
+    :func:`subdivide` takes it (the one of :func:`build_map`; for any
+    mechanism, :meth:`octree.generic.Pipeline.box_test`).
+
+    ``classify(boxes, level)`` gives the proven bits of each box
+    (:func:`octree.labels._classify`: the certifier's box test,
+    :func:`certify.maps.box_signs`, with the fibre test of
+    :func:`certify.maps.fibre_kernels` on joint boxes), ``label`` is
+    :func:`label_leaves`, ``full`` the bits of a uniform box.
+    """
+    bank = slice_bank(region.space, region.slice_text, geom)
+    g = geom.as_array()
+    fk = fibre_kernels(geom)
+
+    def classify(boxes, level):
+        proven = np.empty(boxes.shape[0], dtype=np.uint8)
+        _classify(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
+                  region.space, g, bank.exps, bank.clo, bank.chi, bank.offsets,
+                  bank.dmax, *fk, proven)
+        return proven
+
+    def label(boxes, level, uniform, k_seen):
+        return label_leaves(region, g, boxes, level, uniform, k_seen)
+
+    return classify, label, FULL[region.space]
+
+
 def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: int = 10,
               min_depth: int | None = None, quiet: bool = True) -> Map:
     """Subdivide a space or slice and label its leaves.
@@ -301,21 +330,9 @@ def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: in
     if min_depth is None:
         min_depth = min(4, depth)
     check_depth(n, depth, min_depth)
-    bank = slice_bank(region.space, region.slice_text, geom)
-    g = geom.as_array()
     announce_compile((_classify, _centre_codes, _sample), quiet)
-
-    def classify(boxes, level):
-        proven = np.empty(boxes.shape[0], dtype=np.uint8)
-        _classify(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
-                  region.space, g, bank.exps, bank.clo, bank.chi, bank.offsets,
-                  bank.dmax, proven)
-        return proven
-
-    def label(boxes, level, uniform, k_seen):
-        return label_leaves(region, g, boxes, level, uniform, k_seen)
-
-    cat, seconds = subdivide(region, depth, min_depth, FULL[region.space], classify, label,
+    classify, label, full = box_test(region, geom)
+    cat, seconds = subdivide(region, depth, min_depth, full, classify, label,
                              quiet, f"{region.space_name} map")
     return Map(region=region, geom=geom, depth=depth, min_depth=min_depth,
                level=cat["level"], coords=cat["coords"], label=cat["label"],

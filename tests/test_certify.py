@@ -14,7 +14,7 @@ from hypothesis import given, settings, strategies as st
 
 from certify import exact
 from certify.algebra import joint_discriminant, workspace_polynomials
-from certify.maps import CERTIFIED, CONTRADICTED, STRADDLE, certify_map, leaf_signs
+from certify.maps import CERTIFIED, CONTRADICTED, FIBRE, STRADDLE, certify_map, leaf_signs
 from octree import Geometry, dkp
 from octree.labels import point_labels
 from octree.maps import Map
@@ -137,6 +137,15 @@ def test_joint_signs_agree_with_exact_values(r, a2, a3, lev):
     rq = Fraction(0.5 * blo[0] + 0.5 * bhi[0])
     y = 3 * 2 * T2 / (1 + T2 * T2)
     K = 3 * (1 - T3 * T3) / (1 + T3 * T3)
+    if s[2] == FIBRE:
+        # the fibre test proved the count constant: the same exact count at the
+        # box's rational point and at its lower corner in rho1
+        n0 = exact.projective_real_roots(exact.quartic(y, K, rq * rq, Fraction(1),
+                                                       Fraction(1)))
+        r0 = Fraction(blo[0])
+        assert exact.projective_real_roots(exact.quartic(y, K, r0 * r0, Fraction(1),
+                                                         Fraction(1))) == n0
+        return
     jd, _ = joint_discriminant(Geometry())
     assert _sgn(exact_value(jd, (rq, y, K))) == s[2]
     # and the DKP count at that point agrees with the discriminant's sign:
