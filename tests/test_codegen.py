@@ -258,3 +258,17 @@ def test_naive_kernel_agrees_and_is_marked():
     a = rig.enclose(L.T, H.T)
     b = naive.enclose(L.T, H.T)
     assert np.all(a[0] <= b[0]) and np.all(b[1] <= a[1])
+
+
+def test_box_kernel_matches_block_kernel(compiled):
+    # enclose_box (one box, for other kernels to call) computes the same bounds
+    cb = compiled["joint alpha2=asin(1/6)"]
+    bank = _bank(1, "alpha2=asin(1/6)")
+    L, H = codegen.sample_boxes(codegen.default_domain(bank.names), 50, seed=9)
+    L[:, 0] = np.nan                                 # one box through the fallback
+    OL, OH = cb.enclose(L.T, H.T)
+    ol, oh = np.empty(cb.npoly), np.empty(cb.npoly)
+    for i in range(L.shape[1]):
+        cb.box_kernel(np.ascontiguousarray(L[:, i]), np.ascontiguousarray(H[:, i]), ol, oh)
+        np.testing.assert_array_equal(ol, OL[i])
+        np.testing.assert_array_equal(oh, OH[i])
