@@ -194,6 +194,18 @@ def markdown(res) -> str:
     out += ["", "Forms: `power` is the interpreter's order (monomials of tight powers); "
             "`horner(i,j,..)` a sparse Horner scheme in the variables of those indices, "
             "the power form below. Widths below 1 are tighter than the interpreter."]
+    # the aims of issue 13 that this benchmark measures, read off the numbers above
+    within = [r["bank"] for r in res["banks"] if r["naive_vs_compiled"] <= 3.0]
+    cold = [r for r in res["banks"] if r["compile"]["cold"]["rigorous_s"] < 10.0]
+    out += ["", "### Aims of issue 13 measured here", "",
+            f"- rigorous within 3 times the naive kernel's box rate: met for "
+            f"{len(within)} of {len(res['banks'])} banks ({', '.join(within) or 'none'}).",
+            f"- cold compile under 10 s per bank: {len(cold)} of {len(res['banks'])} banks, "
+            f"at the load averages shown (2 cores shared; Numba's type inference and "
+            f"lowering take most of it, LLVM under 1 s).",
+            "- the naive kernel rounds nothing; its enclosures can miss the exact value "
+            "(tests/test_codegen.py shows the rigorous one does not), so its rate is a "
+            "ceiling, not an alternative."]
     return "\n".join(out) + "\n"
 
 

@@ -272,3 +272,26 @@ def test_box_kernel_matches_block_kernel(compiled):
         cb.box_kernel(np.ascontiguousarray(L[:, i]), np.ascontiguousarray(H[:, i]), ol, oh)
         np.testing.assert_array_equal(ol, OL[i])
         np.testing.assert_array_equal(oh, OH[i])
+
+
+def test_naive_kernel_misses_exact_values_the_rigorous_one_holds(compiled):
+    # on point boxes only rounding separates the two: the naive kernel's plain float
+    # bounds exclude the exact value somewhere, the rigorous kernel's never do (so
+    # the containment checks above can fail)
+    bank = _bank(0, "y=0.5")
+    naive = codegen.compile_bank(bank, rigorous=False)
+    rig = compiled["workspace y=0.5"]
+    polys, _ = _exact_polys(0)
+    L, _ = codegen.sample_boxes(codegen.default_domain(bank.names), 100, seed=3)
+    pts = L.T.copy()
+    NL, NH = naive.enclose(pts, pts)
+    RL, RH = rig.enclose(pts, pts)
+    missed = 0
+    for i in range(pts.shape[0]):
+        args = [_fq(v) for v in pts[i]]
+        args[1] = flint.fmpq(1, 2)
+        for k, poly in enumerate(polys):
+            q = poly(*args)
+            assert _contains(RL[i, k], RH[i, k], q)
+            missed += not _contains(NL[i, k], NH[i, k], q)
+    assert missed > 0
