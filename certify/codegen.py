@@ -27,6 +27,9 @@ imported from there (so Numba's on-disk cache keeps its machine code):
 * ``_reference``: the interpreter on one box, for the boxes outside the
   fast path's preconditions (below).
 
+``compile_bank(bank, rows=(0, 4))`` compiles some polynomials only
+(:func:`sub_bank`: the value rows a box test tries before the gradients).
+
 Evaluation order
 ----------------
 Per polynomial the generator chooses among the power form (each monomial a
@@ -894,12 +897,28 @@ def _import(key, path):
     return mod
 
 
-def compile_bank(bank, /, *, domain=None, rigorous=True) -> CompiledBank:
+def sub_bank(bank, rows):
+    """The bank of polynomials ``rows`` of ``bank``, in that order (e.g. the value
+    rows ``(0, 4)`` of a workspace bank: what a box test evaluates first)."""
+    from .algebra import PolyBank
+    offs = bank.offsets
+    idx = [np.arange(offs[k], offs[k + 1]) for k in rows]
+    take = np.concatenate(idx) if idx else np.zeros(0, dtype=np.int64)
+    exps = bank.exps[take]
+    offsets = np.cumsum([0] + [len(i) for i in idx]).astype(np.int64)
+    return PolyBank(bank.names, exps, bank.clo[take], bank.chi[take], bank.coef[take],
+                    offsets, int(exps.max()) if exps.size else 0)
+
+
+def compile_bank(bank, /, *, domain=None, rigorous=True, rows=None) -> CompiledBank:
     """Compile a bank into a kernel (module notes), generating it only once.
 
     Parameters
     ----------
     bank : certify.algebra.PolyBank
+    rows : sequence of int, optional
+        Compile only these polynomials (:func:`sub_bank`); output column ``i``
+        is polynomial ``rows[i]``.
     domain : sequence of (lo, hi), optional
         The box the evaluation orders are chosen on (:func:`default_domain`).
     rigorous : bool
@@ -910,6 +929,13 @@ def compile_bank(bank, /, *, domain=None, rigorous=True) -> CompiledBank:
     CompiledBank
         In one process the same key returns the same object.
     """
+    if rows is not None:
+        npoly = len(bank.offsets) - 1
+        rows = [int(k) for k in rows]
+        if not rows or not all(0 <= k < npoly for k in rows):
+            raise ValueError(f"rows must be indices of the bank's {npoly} polynomials, "
+                             f"got {rows}")
+        bank = sub_bank(bank, rows)
     key = bank_key(bank, domain, rigorous)
     with _LOCK:
         if key in _MEMORY:

@@ -295,3 +295,19 @@ def test_naive_kernel_misses_exact_values_the_rigorous_one_holds(compiled):
             assert _contains(RL[i, k], RH[i, k], q)
             missed += not _contains(NL[i, k], NH[i, k], q)
     assert missed > 0
+
+
+def test_rows_compile_a_sub_bank(compiled):
+    # the value rows alone (what a box test tries first): the same bounds as the
+    # full bank's columns
+    bank = _bank(0, "y=0.5")
+    full = compiled["workspace y=0.5"]
+    vals = codegen.compile_bank(bank, rows=(0, 4))
+    assert vals.npoly == 2 and vals.key != full.key
+    L, H = codegen.sample_boxes(codegen.default_domain(bank.names), 300, seed=11)
+    a = full.enclose(L.T, H.T)
+    b = vals.enclose(L.T, H.T)
+    np.testing.assert_array_equal(b[0], a[0][:, [0, 4]])
+    np.testing.assert_array_equal(b[1], a[1][:, [0, 4]])
+    with pytest.raises(ValueError, match="rows"):
+        codegen.compile_bank(bank, rows=(0, 8))
