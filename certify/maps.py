@@ -5,14 +5,21 @@ its attributes):
 
 1. :mod:`certify.boxes` proves signs over ``B`` with outward-rounded
    intervals: reachability and S_P, S_C (workspace), or the mode signs and
-   eq. (11) (joint).
+   eq. (11) (joint); :func:`box_signs` adds the joint decisions of
+   :func:`jt_box_signs` (below).
 2. Where the DKP discriminant is proved non-zero on ``B`` (workspace: S_P and
    S_C both non-zero on a reachable box, since disc = const (1+T^2)^k S_P^2 S_C,
    docs/model.md fact 3; joint: eq. 11 non-zero), the four roots of the DKP quartic
    stay simple on ``B``, so the number of real ones is constant on ``B`` (the
    discriminant of the binary quartic, so a root through ``phi = pi`` is no
-   exception). Leaves proved so, sharing a face, form a connected closed set
-   on which the discriminant never vanishes: the count is constant on each
+   exception). Where the sign of eq. (11) is not decided on a joint box, the
+   fibre test decides the count instead (:func:`jt_box_signs`): no joint
+   point of ``B`` has a real double root, so the real roots stay simple and
+   their number is constant on ``B``, even where eq. (11) vanishes at a
+   complex double root. (A workspace box needs no such test: its pose is a
+   real solution, so a double root of its joint point is real and lies on
+   S_P or S_C.) Leaves proved so, sharing a face, form a connected closed set
+   on which no real root is double: the count is constant on each
    such component and is proved once, at one rational point, by exact root
    counting (:mod:`certify.exact`).
 3. By the identity det A = -df/dphi (checked exactly by ``verify-paper``),
@@ -20,7 +27,9 @@ its attributes):
    ``dkp_pos`` and ``dkp_neg`` are ``dkp / 2`` wherever ``dkp`` is proved.
 
 A leaf is then CERTIFIED (every field of its label proved equal to the
-map's), CONTRADICTED (a field proved different: a real mistake of the fast
+map's, on the closed box; the mode sign of ``sin alpha3`` on the box minus a
+face on ``alpha3 = 0``, the serial singularity where the working mode is not
+defined: :func:`sin_open_sign`), CONTRADICTED (a field proved different: a real mistake of the fast
 map) or UNDECIDED. A boundary leaf (label -1) is STRADDLE when two of its
 points are proved to carry different labels, else UNDECIDED. An undecided box
 is never reported as certified.

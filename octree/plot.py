@@ -9,7 +9,9 @@ in the maps, the aspects, the uniqueness domains and the 3D views:
   same sign with more than two DKP solutions (the RPR-2PRR's dkp = 4 regions,
   bounded by S_C) takes the darker shade of the same hue (blue, vermillion);
 * unreachable poses and joint points with no DKP solution recede in light
-  grey, boundary leaves (label mixed at the finest level) in mid grey;
+  grey, boundary leaves (label mixed at the finest level) in mid grey; on a
+  certified map, boundary leaves proved to straddle stay mid grey and
+  undecided leaves are black (:func:`leaf_meanings`);
 * joint points are coloured by their number of DKP solutions (2 reddish
   purple, 4 bluish green, 6 yellow): each has as many solutions with
   det A > 0 as with det A < 0 in the RPR-2PRR, so the sign is no meaning there.
@@ -30,6 +32,7 @@ import numpy as np
 
 from certify.boxes import JOINT, WORKSPACE
 from certify.labels import decode
+from certify.maps import CONTRADICTED, STRADDLE, UNDECIDED
 
 from .maps import Map
 from .spaces import UNITS
@@ -219,14 +222,42 @@ def halo(lw=1.6):
     return [pe.Stroke(linewidth=lw + 2.2, foreground="white"), pe.Normal()]
 
 
+#: certificate status (:mod:`certify.maps`) -> SCHEME key of a leaf drawn by
+#: its status rather than its label (a certified leaf keeps its label's colour)
+STATUS_MEANINGS = {STRADDLE: "straddle", UNDECIDED: "undecided",
+                   CONTRADICTED: "contradicted"}
+
+
+def leaf_meanings(m: Map, describe=None) -> list:
+    """The :data:`SCHEME` key of each leaf: its label's meaning, or on a
+    certified map (``m.status`` set) its status's where it is not certified
+    (:data:`STATUS_MEANINGS`): a boundary proved to straddle is mid grey, an
+    undecided leaf black, so that what is proved and what is not differ in
+    the picture (issue 12)."""
+    mean = _meanings(m, describe)
+    keys = [mean[int(c)][0] for c in m.label]
+    if m.status is not None:
+        st = np.asarray(m.status)
+        for code, key in STATUS_MEANINGS.items():
+            for i in np.flatnonzero(st == code):
+                keys[i] = key
+    return keys
+
+
 def map_handles(m: Map, describe=None) -> list:
-    """Legend handles of a map's labels, in words; one per meaning and text."""
+    """Legend handles of a map's labels, in words; one per meaning and text; on a
+    certified map, the statuses drawn (:func:`leaf_meanings`) too."""
     out, seen = [], set()
     order = sorted(_meanings(m, describe).items(), key=lambda kv: (kv[0] < 0, kv[0]))
+    drawn = set(leaf_meanings(m, describe)) if m.status is not None else None
     for _, (key, text) in order:
+        if drawn is not None and key not in drawn:
+            continue         # every leaf of this meaning is drawn by its status
         if (key, text) not in seen:
             seen.add((key, text))
             out.append(patch(key, text))
+    if drawn is not None:
+        out += [patch(k) for k in STATUS_MEANINGS.values() if k in drawn]
     return out
 
 
@@ -289,8 +320,7 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=Fals
     lo, hi = m.box_bounds()
     if shift:
         lo, hi = lo + [0.0, shift], hi + [0.0, shift]
-    mean = _meanings(m, describe)
-    draw_boxes(ax, lo, hi, [mean[int(c)][0] for c in m.label], alpha)
+    draw_boxes(ax, lo, hi, leaf_meanings(m, describe), alpha)
     ax.set_xlim(r.lo[0], r.hi[0])
     ax.set_ylim(r.lo[1], r.hi[1])
     ax.set_xlabel(_axis_label(r, 0))
