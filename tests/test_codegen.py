@@ -311,3 +311,46 @@ def test_rows_compile_a_sub_bank(compiled):
     np.testing.assert_array_equal(b[1], a[1][:, [0, 4]])
     with pytest.raises(ValueError, match="rows"):
         codegen.compile_bank(bank, rows=(0, 8))
+
+
+def _arb_value(poly, point):
+    """An arb ball (200 bits) of a flint polynomial at a point of arb balls."""
+    out = flint.arb(0)
+    for mon, cf in poly.terms():
+        t = flint.arb(int(cf.p)) / int(cf.q)
+        for v, e in zip(point, mon):
+            if e:
+                t *= v ** int(e)
+        out += t
+    return out
+
+
+@pytest.mark.parametrize("space, text, y_of", [
+    (0, "y=sqrt(2)", lambda: flint.arb(2).sqrt()),
+    (1, "alpha2=0.5", lambda: 3 * flint.arb(0.5).sin()),
+])
+def test_irrational_slices_enclose_arb_values(space, text, y_of, rng):
+    # a slice value that is no float: the bank's coefficients are arb balls rounded
+    # outward; the compiled enclosure holds the arb value of the exact polynomial
+    bank = _bank(space, text)
+    assert np.any(bank.clo < bank.chi)
+    cb = codegen.compile_bank(bank)
+    polys, _ = _exact_polys(space)
+    old = flint.ctx.prec
+    flint.ctx.prec = 200
+    try:
+        y = y_of()
+        L, H = codegen.sample_boxes(codegen.default_domain(bank.names), 40, seed=13)
+        lo, hi = L.T.copy(), H.T.copy()
+        lo = np.vstack([lo, lo[:10]])
+        hi = np.vstack([hi, lo[:10]])                         # and ten point boxes
+        OL, OH = cb.enclose(lo, hi)
+        for i in range(lo.shape[0]):
+            for p in _points(lo[i], hi[i], rng, extra=1):
+                point = [flint.arb(float(v)) for v in p]
+                point[1] = y
+                for k, poly in enumerate(polys):
+                    ball = _arb_value(poly, point)
+                    assert OL[i, k] < ball.lower() and ball.upper() < OH[i, k], (i, k)
+    finally:
+        flint.ctx.prec = old
