@@ -48,7 +48,10 @@ costs less (:func:`choose_form`). A candidate that is wider than the power
 form by more than :data:`MAX_RATIO` on any sample box is not admitted, so the
 compiled enclosure stays close to the interpreter's everywhere (the tests
 check a stated factor on fresh boxes). Common subexpressions (powers,
-monomials) are computed once per box across the whole bank.
+monomials) are computed once per box within one loop of the block kernel
+(consecutive polynomials share a loop while it stays short enough for LLVM to
+vectorise it: :data:`LOOP_ARRAYS`, :data:`LOOP_LINES`) and across the whole
+bank in the one-box kernel.
 
 Rigour
 ------
@@ -145,6 +148,9 @@ _ETA = ia._ETA
 _HERE = os.path.abspath(__file__)
 _LOCK = threading.Lock()
 _MEMORY: dict = {}
+# read at import: the key names the generator that runs, not the file after an edit
+with open(_HERE, "rb") as _fh:
+    _SOURCE = _fh.read()
 
 
 # --- expression trees ---------------------------------------------------------------
@@ -781,8 +787,7 @@ def cache_dir() -> str:
 
 
 def _generator_source() -> bytes:
-    with open(_HERE, "rb") as fh:
-        return fh.read()
+    return _SOURCE
 
 
 def bank_key(bank, domain=None, rigorous=True) -> str:
