@@ -166,3 +166,27 @@ def test_a_face_on_alpha3_0_is_decided_from_the_open_box(slice0):
     assert np.all(cert.status[settled] == CERTIFIED)
     sides = np.where(lo[:, 1] == 0.0, 1, -1)
     assert np.all(s[settled, 1] == sides[settled])
+
+
+def test_a_certified_map_draws_undecided_apart_from_straddle(slice0):
+    """Issue 12: an undecided leaf is not drawn as a proved boundary; the legend
+    names both."""
+    from octree.plot import SCHEME, draw_map, figure
+    m, cert = slice0
+    cm = replace(m, status=cert.status)
+    fig, ax = figure(1, 1)
+    handles = draw_map(ax, cm, legend=False)
+    polys = {c.get_gid(): len(c.get_paths()) for c in ax.collections if c.get_gid()}
+    for status, key in ((0, "undecided"), (2, "straddle")):
+        n = int((cert.status == status).sum())
+        assert n > 0 and polys[key] == n
+    assert SCHEME["undecided"][0] != SCHEME["straddle"][0]
+    texts = {h.get_label() for h in handles}
+    assert {SCHEME["undecided"][1], SCHEME["straddle"][1]} <= texts
+    # every boundary leaf is drawn by its status: no "label changes inside" fill
+    assert "boundary" not in polys and SCHEME["boundary"][1] not in texts
+    # the same map without its certificate draws boundary leaves as before
+    fig2, ax2 = figure(1, 1)
+    draw_map(ax2, m, legend=False)
+    polys2 = {c.get_gid(): len(c.get_paths()) for c in ax2.collections if c.get_gid()}
+    assert polys2["boundary"] == int((m.label < 0).sum()) and "undecided" not in polys2
