@@ -83,3 +83,204 @@ def leaf_graph(m):
     nb = order[pos]
     keep = valid & (nb != src)
     return src[keep], nb[keep]
+
+
+# --- connected components without an edge list --------------------------------
+# The graph above holds 2n pairs of int64 per leaf (~100 bytes per leaf in 3D
+# with its temporaries), which dominated the memory of region building on
+# large maps. Components need no edge list: a union-find over the face
+# neighbours found on the fly by the same Morton search, one leaf at a time,
+# holds 4 bytes of parent per leaf beside the sorted keys.
+
+@jit
+def _morton(cell, n, depth):
+    """Z-order key of one finest-grid cell (``cell[:n]``)."""
+    key = np.uint64(0)
+    for bit in range(depth - 1, -1, -1):
+        for d in range(n):
+            key = (key << np.uint64(1)) | np.uint64((cell[d] >> bit) & 1)
+    return key
+
+
+@jit
+def _leaf_keys(coords, level, depth):
+    """Morton key of each leaf's lowest finest cell."""
+    L, n = coords.shape
+    out = np.empty(L, dtype=np.uint64)
+    cell = np.empty(n, dtype=np.int64)
+    for i in range(L):
+        s = depth - np.int64(level[i])
+        for d in range(n):
+            cell[d] = np.int64(coords[i, d]) << s
+        out[i] = _morton(cell, n, depth)
+    return out
+
+
+@jit
+def locate_cell(ck, sorted_keys, order, level, n, depth, hint=-1):
+    """The leaf holding the finest cell of key ``ck``, or -1 if none of the
+    (possibly partial) leaf set does.
+
+    With a ``hint`` (a position in ``sorted_keys`` near the answer) the search
+    gallops out from it: a face neighbour is usually a few positions away in
+    Z-order, so this costs O(log distance) instead of O(log L) cache misses.
+    """
+    N = sorted_keys.shape[0]
+    if 0 <= hint < N:
+        if sorted_keys[hint] <= ck:        # answer at or after hint
+            lo, step = hint, 1
+            hi = hint + 1
+            while hi < N and sorted_keys[hi] <= ck:
+                lo = hi
+                hi = hint + 2 * step
+                step *= 2
+            hi = min(hi, N)
+            lo += 1
+        else:                              # answer before hint
+            hi, step = hint, 1
+            lo = hint - 1
+            while lo >= 0 and sorted_keys[lo] > ck:
+                hi = lo
+                lo = hint - 2 * step
+                step *= 2
+            lo = max(lo, -1) + 1
+    else:
+        lo, hi = 0, N
+    while lo < hi:                         # first position with key > ck
+        mid = (lo + hi) >> 1
+        if sorted_keys[mid] <= ck:
+            lo = mid + 1
+        else:
+            hi = mid
+    pos = lo - 1
+    if pos < 0:
+        return -1
+    j = order[pos]
+    span = np.uint64(1) << np.uint64(n * (depth - np.int64(level[j])))
+    if ck - sorted_keys[pos] >= span:      # a gap of a partial leaf set
+        return -1
+    return j
+
+
+@jit
+def face_neighbour(coords, level, i, f, depth, periodic, sorted_keys, order, cell, hint=-1):
+    """The leaf across face ``f`` (axis ``f // 2``, low side if even) of leaf
+    ``i`` at the face's lowest corner, or -1 (domain edge, or a gap)."""
+    n = coords.shape[1]
+    top = np.int64(1) << depth
+    s = depth - np.int64(level[i])
+    for d in range(n):
+        cell[d] = np.int64(coords[i, d]) << s
+    axis = f // 2
+    v = cell[axis] - 1 if f % 2 == 0 else cell[axis] + (np.int64(1) << s)
+    if v < 0 or v >= top:
+        if not periodic[axis]:
+            return -1
+        v = v % top
+    cell[axis] = v
+    j = locate_cell(_morton(cell, n, depth), sorted_keys, order, level, n, depth, hint)
+    return -1 if j == i else j
+
+
+@jit
+def find_root(parent, i):
+    """Union-find root of ``i`` (path halving)."""
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@jit
+def _union_equal_keys(coords, level, key, depth, periodic, sorted_keys, order, parent):
+    n = coords.shape[1]
+    cell = np.empty(n, dtype=np.int64)
+    # leaves in Z-order: a leaf's neighbours lie near it in the key order, so
+    # consecutive searches share their cache lines (3x faster than by index)
+    for p in range(coords.shape[0]):
+        i = order[p]
+        if key[i] < 0:
+            continue
+        for f in range(2 * n):
+            j = face_neighbour(coords, level, i, f, depth, periodic, sorted_keys, order,
+                               cell, p)
+            if j >= 0 and key[j] == key[i]:
+                a = find_root(parent, i)
+                b = find_root(parent, j)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+
+
+@jit
+def _number_roots(parent, key, out):
+    """Component number of each leaf (0, 1, ... in order of first leaf), -1 off."""
+    L = parent.shape[0]
+    nxt = 0
+    for i in range(L):                     # roots are the smallest index of a set
+        if key[i] < 0:
+            out[i] = -1
+        elif parent[i] == i:
+            out[i] = nxt
+            nxt += 1
+    for i in range(L):
+        if key[i] >= 0 and parent[i] != i:
+            out[i] = out[find_root(parent, i)]
+    return nxt
+
+
+def sorted_leaf_keys(level, coords, depth):
+    """(sorted Morton keys, order) of a leaf set, the search structure of
+    :func:`locate_cell` and :func:`face_neighbour`."""
+    keys = _leaf_keys(coords, level, depth)
+    order = np.argsort(keys)
+    return keys[order], order
+
+
+def label_components(level, coords, key, depth, periodic, index=None):
+    """Connected components of face-adjacent leaves with equal ``key >= 0``.
+
+    The same adjacency as :func:`leaf_graph` (faces of positive measure,
+    periodic axes wrapped), for a leaf set that need not cover the domain
+    (a partial set's gaps separate). No edge list is built.
+
+    Parameters
+    ----------
+    level : (L,) int array
+    coords : (L, n) int array
+        Leaf coordinates at their level.
+    key : (L,) int array
+        Leaves with ``key < 0`` take no part.
+    depth : int
+        Finest level (at least ``level.max()``).
+    periodic : sequence of bool
+    index : tuple, optional
+        ``sorted_leaf_keys(level, coords, depth)`` if already computed.
+
+    Returns
+    -------
+    comp : (L,) int64 array
+        Component number of each leaf (``0 .. k-1``, numbered by their first
+        leaf), -1 where ``key < 0``.
+    k : int
+        Number of components.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lev = np.array([1, 1, 1, 1]); xy = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
+    >>> label_components(lev, xy, np.array([5, 5, 7, 5]), 1, (False, False))[0]
+    array([0, 0, 1, 0])
+    """
+    level = np.ascontiguousarray(level)
+    coords = np.ascontiguousarray(coords)
+    key = np.ascontiguousarray(key, dtype=np.int64)
+    sk, order = sorted_leaf_keys(level, coords, depth) if index is None else index
+    parent = np.arange(level.shape[0], dtype=np.int64)
+    _union_equal_keys(coords, level, key, depth, np.asarray(periodic, dtype=np.bool_),
+                      sk, order, parent)
+    comp = np.empty(level.shape[0], dtype=np.int64)
+    k = _number_roots(parent, key, comp)
+    return comp, int(k)

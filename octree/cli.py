@@ -132,18 +132,22 @@ def _check_outputs(args) -> None:
 
 
 def _summary(m, seconds=None, quiet=True) -> dict:
-    from .regions import label_regions, leaf_graph, q_aspects, w_aspects
+    from .regions import label_regions, q_aspects, w_aspects
     from .subdivision import Steps
     from certify.boxes import WORKSPACE
 
-    with Steps(3, quiet, "regions") as step:
-        step("leaf graph")
-        graph = leaf_graph(m)
-        step("label regions")
-        regs = label_regions(m, graph).regions
+    t0 = time.perf_counter()
+    with Steps(2, quiet, "regions") as step:
+        step("label regions, joins proved by local refinement")
+        lr = label_regions(m)
         step("aspects")
-        aspects = (w_aspects(m, graph).regions if m.region.space == WORKSPACE
-                   else q_aspects(m, 1, graph).regions + q_aspects(m, -1, graph).regions)
+        if m.region.space == WORKSPACE:
+            wa = w_aspects(m)
+            aspects, aspects_open = wa.regions, wa.unresolved
+        else:
+            aspects = q_aspects(m, 1).regions + q_aspects(m, -1).regions
+            aspects_open = None
+    regs = lr.regions
     out = {"mechanism": "rpr2prr", "space": m.region.space_name,
            "axes": list(m.region.axes),
            "slice": m.region.slice_text, "geometry": m.geom.as_dict(),
@@ -151,9 +155,14 @@ def _summary(m, seconds=None, quiet=True) -> dict:
            "boundary_leaves": int(m.boundary.sum()),
            "boundary_measure": float(m.measures()[m.boundary].sum()),
            "seconds": m.seconds if seconds is None else seconds,
-           "regions": [r.as_dict() for r in regs]}
+           "seconds_map": m.seconds,
+           "seconds_regions": time.perf_counter() - t0,
+           "regions": [r.as_dict() for r in regs],
+           "unresolved": lr.unresolved, "joins": lr.joins}
     key = "w_aspects" if m.region.space == WORKSPACE else "q_aspects"
     out[key] = [r.as_dict() for r in aspects]
+    if aspects_open is not None:
+        out["w_aspects_unresolved"] = aspects_open
     return out, regs
 
 
@@ -185,6 +194,14 @@ def _table(summary) -> str:
     for r in summary["regions"]:
         lab = ", ".join(f"{k}={v}" for k, v in r["label"].items())
         lines.append(f"{r['id']:>4} {r['measure']:>10.4g} {r['leaves']:>8}  {lab}")
+    j = summary.get("joins")
+    if j:
+        lines.append(f"joins: {j['pieces']} pieces of proved leaves, {j['proved']} joins proved "
+                     f"by local refinement ({j['boxes']} boxes, to level {j['level']})")
+    for u in summary.get("unresolved", []):
+        lab = ", ".join(f"{k}={v}" for k, v in u["label"].items())
+        lines.append(f"   ? {u['measure']:>10.4g} {u['leaves']:>8}  {lab}  (unresolved: may "
+                     f"belong to region {u['next_to']})")
     for key in ("w_aspects", "q_aspects"):
         if key in summary:
             lines.append(f"{key}: {len(summary[key])}")

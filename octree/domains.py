@@ -29,17 +29,17 @@ the working mode: the DKP solutions of g_i(X) share y and K with X
 
 Resolution
 ----------
-Fast-map regions smaller than :data:`FRAGMENT` of the reachable measure are
-fragments cut off next to the cusp projections, where a dkp = 4 region
-narrows below the leaf size (``udom certify --refine`` proves the ones of the
-paper's slice joined to their large region). Each is merged into the nearest
-large region with the same label; the merge is reported. W-aspects below the
-same fraction are counted apart (``w_aspect_fragments``): a neck of an aspect
-narrower than a leaf cuts off a few leaves of it. On a coarse map a basic
-region may hold no leaf proved uniform (its label is the agreeing samples'),
-and a partner solution may fall in no such leaf; both are reported, and
-partners are then located by label (:func:`overlap_evidence`). A region whose
-partners stay unlocated has unknown overlaps (``Analysis.unread``).
+Basic regions are the reachable regions of :func:`octree.regions.label_regions`:
+components of leaves with a proved label, and the pieces cut off next to the
+cusp projections (where a dkp = 4 region narrows below the leaf size) joined
+to the rest of their region by chains of finer boxes proved to carry the
+label (:mod:`octree.joins`). No measure threshold decides; a piece whose join
+is neither proved nor excluded within the budget is *unresolved*
+(``Analysis.unresolved``) and belongs to no basic region. W-aspects are joined
+the same way (``w_aspects_unresolved`` counts their unresolved pieces). A
+partner solution may fall in a boundary leaf; partners are then located by
+label (:func:`overlap_evidence`). A region whose partners stay unlocated has
+unknown overlaps (``Analysis.unread``).
 
 Any mechanism
 -------------
@@ -114,8 +114,11 @@ from .model import MODES, det_a, dkp, ik
 from .regions import components, label_regions, locate, sampled_label, w_aspects
 from .subdivision import build_map
 
-#: regions below this fraction of the reachable measure are fragments
-FRAGMENT = 1e-3
+#: pieces of a basic region's joint image below this fraction of its measure
+#: are counted apart in ``image_pieces`` (:func:`basic_components`): they are
+#: cut off by solutions that fall in boundary leaves, which a count of the
+#: image's pieces does not prove anything about (it is a report, no region)
+IMAGE_FRAGMENT = 1e-3
 #: a sample's own DKP solution lies this close to it (sum of coordinate
 #: differences, angles wrapped, relative to the domain's width)
 SELF_TOLERANCE = 1e-6
@@ -360,7 +363,7 @@ class BasicRegion:
     leaves: int
     point: list
     bbox: list
-    parts: list = field(default_factory=list)   # fast-map region ids merged into it
+    parts: list = field(default_factory=list)   # the label region it is (its id)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -379,7 +382,8 @@ class Analysis:
     domains: list              # uniqueness domains (dicts)
     w_aspects: int
     notes: list = field(default_factory=list)
-    w_aspect_fragments: int = 0
+    w_aspects_unresolved: int = 0   # pieces of W-aspects neither joined nor apart
+    unresolved: list = field(default_factory=list)   # such pieces of label regions
     outside_slice: int = 0     # in-aspect DKP solutions of samples that left the slice
     unlocated: int = 0         # those in the slice that were not located
     unread: list = field(default_factory=list)   # regions whose overlaps are unknown
@@ -391,65 +395,43 @@ class Analysis:
         return [d["id"] for d in self.domains if region_id in d["basic_regions"]]
 
 
-def basic_regions(m: Map, graph=None):
-    """Basic regions of a workspace map, fragments merged (module notes).
+def basic_regions(m: Map, regions=None):
+    """Basic regions of a workspace map: its reachable label regions, joins
+    proved (:func:`octree.regions.label_regions`, module notes).
+
+    Parameters
+    ----------
+    m : Map
+    regions : octree.regions.Regions, optional
+        ``label_regions(m)`` if already computed.
 
     Returns
     -------
     (region_of_leaf, regions) : the basic region of each leaf (-1 for
-    boundary and unreachable leaves) and the list of :class:`BasicRegion`.
+    boundary, unreachable and unresolved leaves) and the list of
+    :class:`BasicRegion` (ids in the label regions' canonical order).
     """
     if m.region.space != WORKSPACE:
         raise ValueError("basic regions live in the workspace")
-    comp, regs = label_regions(m, graph)
-    reach = [r for r in regs if r.label.get("reachable")]
-    total = sum(r.measure for r in reach)
-    big = [r for r in reach if r.measure >= FRAGMENT * total]
-    target = {r.id: r.id for r in big}
-    for r in reach:
-        if r.id in target:
-            continue
-        same = [b for b in big if b.key == r.key]
-        if not same:
-            target[r.id] = r.id
-            continue
-        lo, hi = np.array(r.bbox[0]), np.array(r.bbox[1])
-
-        def gap(b):
-            blo, bhi = np.array(b.bbox[0]), np.array(b.bbox[1])
-            return float(np.linalg.norm(np.maximum(0, np.maximum(blo - hi, lo - bhi))))
-        target[r.id] = min(same, key=gap).id
-    by_id = {r.id: r for r in regs}
-    heads = sorted(set(target.values()), key=lambda i: -sum(
-        by_id[k].measure for k, v in target.items() if v == i))
-    new_id = {h: n for n, h in enumerate(heads)}
-    lut = np.full(len(regs) + 1, -1, dtype=np.int64)
-    for k, v in target.items():
-        lut[k] = new_id[v]
-    region_of_leaf = lut[np.where(comp >= 0, comp, len(regs))]
-    lo, hi = m.box_bounds()
-    meas = m.measures()
+    lr = label_regions(m) if regions is None else regions
+    reach = [r for r in lr.regions if r.label.get("reachable")]
+    lut = np.full(len(lr.regions) + 1, -1, dtype=np.int64)
     out = []
-    for h in heads:
-        parts = sorted(k for k, v in target.items() if v == h)
-        sel = region_of_leaf == new_id[h]
-        lab = by_id[h].label
+    for n, r in enumerate(reach):
+        lut[r.id] = n
+        lab = r.label
         out.append(BasicRegion(
-            id=new_id[h], aspect=int(lab["sp_sign"]), dkp=int(lab["dkp"]),
-            dkp_in_aspect=int(lab["dkp_in_aspect"]), measure=float(meas[sel].sum()),
-            leaves=int(sel.sum()), point=by_id[h].point,
-            bbox=[[float(v) for v in lo[sel].min(0)], [float(v) for v in hi[sel].max(0)]],
-            parts=parts))
+            id=n, aspect=int(lab["sp_sign"]), dkp=int(lab["dkp"]),
+            dkp_in_aspect=int(lab["dkp_in_aspect"]), measure=r.measure, leaves=r.leaves,
+            point=r.point, bbox=r.bbox, parts=[r.id]))
+    region_of_leaf = lut[np.where(lr.component >= 0, lr.component, len(lr.regions))]
     return region_of_leaf, out
 
 
-def count_w_aspects(m: Map, graph=None) -> tuple[int, int]:
-    """(W-aspects, fragments): components of :func:`octree.regions.w_aspects` at
-    or above :data:`FRAGMENT` of the reachable measure, and those below."""
-    aspects = w_aspects(m, graph)[1]
-    total = sum(a.measure for a in aspects)
-    big = sum(1 for a in aspects if a.measure >= FRAGMENT * total)
-    return big, len(aspects) - big
+def count_w_aspects(m: Map) -> tuple[int, int]:
+    """(W-aspects, unresolved pieces of W-aspects) of :func:`octree.regions.w_aspects`."""
+    wa = w_aspects(m)
+    return len(wa.regions), len(wa.unresolved)
 
 
 def region_w_aspects(m: Map, region_of_leaf, regions, graph) -> list:
@@ -457,7 +439,8 @@ def region_w_aspects(m: Map, region_of_leaf, regions, graph) -> list:
     basic region: the one holding most of its leaves, or, for a region none of
     whose leaves has its det A sign proved, the one of its sign holding most
     of the leaves next to it; None when there is none."""
-    comp, aspects = w_aspects(m, graph)
+    wa = w_aspects(m)
+    comp, aspects = wa.component, wa.regions
     sign = np.array([a.label["sp_sign"] for a in aspects] + [0])
     src, nb = graph
     out = []
@@ -772,7 +755,8 @@ def analyze_map(m: Map, *, samples: int = 48) -> Analysis:
     the RPR-2PRR or of any mechanism, module notes)."""
     kin = kinematics(m)
     graph = leaf_graph(m)
-    region_of_leaf, regions = basic_regions(m, graph)
+    lr = label_regions(m)
+    region_of_leaf, regions = basic_regions(m, lr)
     w_aspect_of = region_w_aspects(m, region_of_leaf, regions, graph)
     adjacency = region_adjacency(m, region_of_leaf, regions, graph, w_aspect_of)
     evidence, partners, notes, outside, unlocated, unread = overlap_evidence(
@@ -787,11 +771,16 @@ def analyze_map(m: Map, *, samples: int = 48) -> Analysis:
     if outside:
         notes.append(f"{outside} in-aspect DKP solutions of the samples lie outside the "
                      f"slice {m.region.slice_text}: the overlaps are those within the slice")
-    n_asp, n_frag = count_w_aspects(m, graph)
+    n_asp, n_open = count_w_aspects(m)
+    if lr.unresolved:
+        notes.append(f"{len(lr.unresolved)} pieces of label regions are unresolved (their "
+                     "join to a region of their label was neither proved nor excluded within "
+                     "the budget of octree.joins); they belong to no basic region")
     return Analysis(map=m, region_of_leaf=region_of_leaf, regions=regions,
                     adjacency=adjacency, overlaps=evidence, partners=partners,
                     domains=domains, w_aspects=n_asp, notes=notes,
-                    w_aspect_fragments=n_frag, outside_slice=outside,
+                    w_aspects_unresolved=n_open, unresolved=lr.unresolved,
+                    outside_slice=outside,
                     unlocated=unlocated, unread=unread, w_aspect_of=w_aspect_of,
                     kinematics=kin)
 
@@ -901,17 +890,16 @@ def basic_components(an: Analysis, mode=(1, 1), depth: int = 9) -> list[dict]:
         key[idx[ok]] |= np.int64(1) << r[ok]
     meas = jm.measures()
     out = []
-    graph = leaf_graph(jm)
     for br in an.regions:
         bit = np.int64(1) << br.id
         has = (key & bit) != 0
-        _, comps = components(jm, np.where(has, 0, -1), lambda k: {}, graph)
+        _, comps = components(jm, np.where(has, 0, -1), lambda k: {})
         others = sorted({int(o) for o in range(len(an.regions)) if o != br.id
                          and np.any(has & ((key & (np.int64(1) << o)) != 0))
                          and an.regions[o].aspect == br.aspect})
         total = float(meas[has].sum())
         # pieces cut off by unlocated solutions (in boundary leaves) are fragments
-        pieces = sum(1 for c in comps if c.measure >= FRAGMENT * total)
+        pieces = sum(1 for c in comps if c.measure >= IMAGE_FRAGMENT * total)
         out.append({"basic_region": br.id, "mode": list(mode), "joint_slice": f"alpha2={a2!r}",
                     "image_measure": total, "image_pieces": pieces,
                     "images_meet": others})

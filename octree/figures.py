@@ -167,7 +167,7 @@ def fig_aspects(depth=10, geom=None):
     geom = geom or Geometry()
     wm = build_map("workspace", PAPER_SLICE, geom=geom, depth=depth)
     jm = build_map("joint", JOINT_SLICE, geom=geom, depth=depth)
-    wcomp, wregs = w_aspects(wm)
+    wcomp, wregs = w_aspects(wm)[:2]
     qcomp, qregs = q_aspects(jm, 1)
     fig, axes = figure(1, 2, figsize=(13, 6.4), dpi=100)
     wsign = {r.id: r.label["sp_sign"] for r in wregs}
@@ -223,7 +223,7 @@ def fig_regions(depth=10, geom=None):
     y = _slice_value(PAPER_SLICE)
     wm = build_map("workspace", PAPER_SLICE, geom=geom, depth=depth)
     fig, (a1, a2) = figure(1, 2, figsize=(14, 6.8), dpi=100)
-    _, regs = label_regions(wm)
+    regs = label_regions(wm).regions
     hm = draw_map(a1, wm, regs, legend=False)
     X, P, V = _ws_grid(geom, y)
     h1, _ = _contour(a1, X, P, _poly(wb, 0, V), BLUE, "S_P = 0")
@@ -248,8 +248,8 @@ def fig_regions(depth=10, geom=None):
               "paper": "-", "ours": c["periodic"]["reachable"]},
              {"quantity": "regions cut at phi = pi (reachable)", "paper": 10,
               "ours": c["cut_at_pi"]["reachable"]},
-             {"quantity": "fragments next to the cusp projections", "paper": "-",
-              "ours": c["periodic"]["fragments"]}]
+             {"quantity": "unresolved pieces (joins neither proved nor excluded)",
+              "paper": "-", "ours": c["periodic"]["unresolved"]}]
     return fig, table
 
 
@@ -624,7 +624,7 @@ def fig_other_geometry(depth=10, geom=None):
     an = analyze_map(wm)
     cusps = find_cusps(a2, geom)
     fig, (a1, a2x) = figure(1, 2, figsize=(14, 7), dpi=100)
-    h1 = draw_map(a1, wm, label_regions(wm)[1], legend=False)
+    h1 = draw_map(a1, wm, label_regions(wm).regions, legend=False)
     h1 = _cusp_marks(a1, cusps, workspace=True, geom=geom, label="projection of a cusp") + h1
     legend_under(a1, h1)
     a1.set_title(f"workspace y = {y}, geometry {OTHER_GEOMETRY}", fontsize=10)

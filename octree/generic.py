@@ -22,6 +22,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +39,7 @@ from certify.labels import J_DKP, J_FULL, J_MODE, W_FULL, W_REACH, W_SP, decode
 
 from .labels import _box, add_distinct, corner
 from .maps import Map
-from .regions import components, leaf_graph, sampled_label
+from .regions import components
 from .spaces import JOINT, WORKSPACE, Region
 from .subdivision import check_depth, subdivide
 
@@ -473,14 +474,16 @@ class Pipeline:
                       slice_text=slice_text, slice_name=name, slice_value=value)
 
     # ---- maps ----
-    def build_map(self, space: str, slice_text: str | None = None, *, depth: int = 10,
-                  min_depth: int | None = None, mode: int = 0, quiet: bool = True) -> Map:
-        """Subdivide a space (or slice) of the mechanism and label its leaves."""
-        region = self.region(space, slice_text)
-        n = region.ndim
-        if min_depth is None:
-            min_depth = min(4, depth)
-        check_depth(n, depth, min_depth)
+    def box_test(self, region: Region, mode: int = 0):
+        """``(classify, label, full)``: the fast map's box test of a region in a
+        working mode, as :func:`octree.subdivision.subdivide` takes it.
+
+        ``classify(boxes, level)`` gives the proven bits of each box (integer
+        coordinates at ``level``), ``label(boxes, level, uniform, k_seen)``
+        the (label, seen) of leaf boxes, and a box whose bits equal ``full``
+        is uniform. The map, its refinement (:mod:`octree.refine`) and the
+        proved joins of its regions (:mod:`octree.joins`) all use it.
+        """
         args = self.args(mode, self.kernels_for(region))
         ndof = self.mechanism.dof
         full = W_FULL if region.space == WORKSPACE else J_FULL
@@ -502,6 +505,17 @@ class Pipeline:
                 seen[mixed] = s
             return lab, seen
 
+        return classify, label, full
+
+    def build_map(self, space: str, slice_text: str | None = None, *, depth: int = 10,
+                  min_depth: int | None = None, mode: int = 0, quiet: bool = True) -> Map:
+        """Subdivide a space (or slice) of the mechanism and label its leaves."""
+        region = self.region(space, slice_text)
+        n = region.ndim
+        if min_depth is None:
+            min_depth = min(4, depth)
+        check_depth(n, depth, min_depth)
+        classify, label, full = self.box_test(region, mode)
         cat, seconds = subdivide(region, depth, min_depth, full, classify, label, quiet,
                                  f"{self.mechanism.name} {space} map")
         mp = Map(region=region, geom=Design(self.mechanism, mode), depth=depth,
@@ -532,9 +546,10 @@ class Pipeline:
 
     def summary(self, m: Map) -> dict:
         """What ``udom map --json`` prints for a mechanism map."""
-        graph = leaf_graph(m)
+        from .regions import label_regions, w_aspects
+        t0 = time.perf_counter()
         sp = m.region.space
-        _, regs = components(m, sampled_label(m), lambda c: self.decode(sp, c), graph)
+        lr = label_regions(m)
         d = self.derivation
         out = {"mechanism": self.mechanism.name, "space": m.region.space_name,
                "axes": list(m.region.axes), "slice": m.region.slice_text,
@@ -542,16 +557,16 @@ class Pipeline:
                "min_depth": m.min_depth, "leaves": m.n_leaves,
                "boundary_leaves": int(m.boundary.sum()),
                "boundary_measure": float(m.measures()[m.boundary].sum()),
-               "seconds": m.seconds, "regions": [r.as_dict() for r in regs]}
+               "seconds": m.seconds, "seconds_map": m.seconds,
+               "regions": [r.as_dict() for r in lr.regions],
+               "unresolved": lr.unresolved, "joins": lr.joins}
         if sp == WORKSPACE:
             out["mode"] = {"index": m.geom.mode,
                            "signs": list(d.mode_names[m.geom.mode]),
                            "same_in_every_mode": d.mode_independent}
-            seen0 = m.seen[:, 0].astype(np.int64)
-            ok = ((m.proven & (W_REACH | W_SP)) == (W_REACH | W_SP)) & (seen0 & 1 > 0)
-            key = np.where(ok, (seen0 >> 1) & 1, -1)
-            out["w_aspects"] = [r.as_dict() for r in components(
-                m, key, lambda k: {"reachable": True, "sp_sign": 1 if k else -1}, graph)[1]]
+            wa = w_aspects(m)
+            out["w_aspects"] = [r.as_dict() for r in wa.regions]
+            out["w_aspects_unresolved"] = wa.unresolved
         else:
             out["q_aspects"] = []
             seen = np.where(m.seen >= 0, m.seen, 0).astype(np.int64)
@@ -561,8 +576,9 @@ class Pipeline:
                 mode = seen[:, 0] & 0b100000000011
                 key = np.where(((m.proven & J_MODE) > 0) & has, mode, -1)
                 comps = components(m, key, lambda k, s=sign: {
-                    "mode": self.decode(JOINT, int(k))["mode"], "sp_sign": s}, graph)[1]
+                    "mode": self.decode(JOINT, int(k))["mode"], "sp_sign": s})[1]
                 out["q_aspects"] += [r.as_dict() for r in comps]
+        out["seconds_regions"] = time.perf_counter() - t0
         return out
 
 

@@ -23,12 +23,12 @@ from typing import NamedTuple
 import numpy as np
 
 from certify.errors import InputError
-from certify.labels import decode
 from certify.maps import CERTIFIED, certify_map, prover_for
 
-from .regions import components, label_regions
+from .joins import box_test
+from .regions import decoder, components, label_regions
 from .subdivision import (CHUNK, MAX_DEPTH, Steps, _estimated_boxes, check_depth, children,
-                          label_leaves, progress)
+                          progress)
 
 
 def _is_generic(m) -> bool:
@@ -37,29 +37,8 @@ def _is_generic(m) -> bool:
 
 def _labeller(m):
     """``label(boxes, level, uniform, k_seen) -> (label, seen)`` as the fast map
-    labels its leaves (:func:`octree.subdivision.label_leaves`, or the generic
-    pipeline's ``label`` of :meth:`octree.generic.Pipeline.build_map`)."""
-    r = m.region
-    if not _is_generic(m):
-        g = m.geom.as_array()
-        return lambda boxes, level, uni, k: label_leaves(r, g, boxes, level, uni, k)
-    from .generic import _codes, pipeline
-    pipe = pipeline(m.geom.mechanism)
-    args = pipe.args(m.geom.mode, pipe.kernels_for(r))
-    geo = (r.lo, r.hi, r.axis_index, r.fixed, r.space)
-    ndof = pipe.mechanism.dof
-
-    def label(boxes, level, uniform, k_seen):
-        seen = np.full((boxes.shape[0], k_seen), -1, dtype=np.int16)
-        _codes(boxes, level, *geo, *args, pipe.msign, ndof, False, seen)
-        lab = np.where(uniform, seen[:, 0], -1).astype(np.int16)
-        mixed = lab < 0
-        if mixed.any():
-            s = np.full((int(mixed.sum()), k_seen), -1, dtype=np.int16)
-            _codes(boxes[mixed], level, *geo, *args, pipe.msign, ndof, True, s)
-            seen[mixed] = s
-        return lab, seen
-    return label
+    labels its leaves (the ``label`` of :func:`octree.joins.box_test`)."""
+    return box_test(m)[1]
 
 
 def _split(m, targets, prover=None, label=None):
@@ -217,14 +196,11 @@ def region_report(m, cert, base=None, origin=None) -> list[dict]:
     """
     base = m if base is None else base
     origin = np.arange(m.n_leaves) if origin is None else origin
-    comp_base, regions = label_regions(base)
+    lr = label_regions(base)
+    comp_base, regions = lr.component, lr.regions
     key = np.where(cert.status == CERTIFIED, m.label, -1).astype(np.int64)
-    if _is_generic(m):
-        from .generic import pipeline
-        describe = pipeline(m.geom.mechanism).decode
-    else:
-        describe = decode
-    comp, certs = components(m, key, lambda c: describe(m.region.space, c), cert.graph)
+    describe = decoder(m)
+    comp, certs = components(m, key, lambda c: describe(m.region.space, c))
     meas = m.measures()
     # a refined leaf counts in the fast region of its parent leaf only when
     # it carries that region's label (a parent boundary leaf can hold several)

@@ -2,10 +2,17 @@
 
 Two leaves are adjacent when their boxes share a face of positive measure,
 whatever their levels, across periodic axes too (a region crossing
-phi = +-pi is one region): :func:`certify.adjacency.leaf_graph`, the graph the
-certifier uses too, from Morton keys in ``O(L log L)`` for L leaves, with no
-rasterisation to the finest grid; components come from
-:func:`scipy.sparse.csgraph.connected_components`.
+phi = +-pi is one region): the adjacency of :mod:`certify.adjacency` (Morton
+keys, no rasterisation to the finest grid), which the certifier uses too.
+Components come from its union-find (:func:`certify.adjacency.label_components`),
+which builds no edge list: region building holds a few words per leaf.
+
+A *label region* is a component of leaves whose label the interval test
+proved, joined to the other components of its label that local refinement
+proves to touch it (:mod:`octree.joins`); pieces that neither join nor
+separate within the budget are listed apart (``unresolved``), never as
+regions. Ids are canonical (:func:`canonical_order`: by label code, then
+decreasing measure), so a region keeps its id across depths.
 """
 from __future__ import annotations
 
@@ -13,12 +20,11 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from certify.adjacency import leaf_graph, morton_keys
+from certify.adjacency import label_components, morton_keys, sorted_leaf_keys
 from certify.boxes import JOINT, WORKSPACE
-from certify.labels import J_MODE, W_REACH, W_SP, decode, fields
+from certify.jit import jit
+from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, fields
 
 from .labels import mode_index
 from .maps import Map
@@ -28,7 +34,7 @@ from .model import MODES
 def locate(m: Map, P) -> np.ndarray:
     """Index of the leaf holding each point (N, 3) of full coordinates, -1 outside.
 
-    Uses the same Morton keys as :func:`leaf_graph`: the holding leaf is the
+    Uses the same Morton keys as :mod:`certify.adjacency`: the holding leaf is the
     one with the largest leaf key not above the point's finest-cell key.
     Angles on periodic axes are wrapped into the domain first.
     """
@@ -85,7 +91,84 @@ class Components(NamedTuple):
     regions: list
 
 
-def components(m: Map, key: np.ndarray, describe, graph=None) -> Components:
+@jit
+def _component_stats(comp, level, coords, k, depth):
+    """Per component: leaves, measure (fraction of the domain), the leaf of
+    its interior point (largest leaf, first in index order) and the bounding
+    box in finest-grid cells; one pass, no per-leaf float arrays."""
+    L, n = coords.shape
+    count = np.zeros(k, dtype=np.int64)
+    frac = np.zeros(k, dtype=np.float64)
+    best = np.full(k, -1, dtype=np.int64)
+    lo = np.full((k, n), np.iinfo(np.int64).max, dtype=np.int64)
+    hi = np.full((k, n), -1, dtype=np.int64)
+    for i in range(L):
+        c = comp[i]
+        if c < 0:
+            continue
+        lv = np.int64(level[i])
+        count[c] += 1
+        frac[c] += 2.0 ** (-n * lv)         # dyadic: exact in float64 to depth 17 (3D)
+        if best[c] < 0 or lv < level[best[c]]:
+            best[c] = i
+        s = depth - lv
+        for d in range(n):
+            a = np.int64(coords[i, d]) << s
+            b = a + (np.int64(1) << s)
+            if a < lo[c, d]:
+                lo[c, d] = a
+            if b > hi[c, d]:
+                hi[c, d] = b
+    return count, frac, best, lo, hi
+
+
+def canonical_order(ckey, measure, bblo) -> np.ndarray:
+    """Ids of components: by label code, then decreasing measure, then lowest
+    corner of the bounding box.
+
+    So a region keeps its id across depths as long as regions of one label
+    differ in measure by more than the resolution's change (ties, such as
+    the two mirror images of a symmetric map, whose dyadic measures are
+    exactly equal, go by position). Returns ``rank``: ``rank[c]`` is the id
+    of component ``c``.
+    """
+    k = len(ckey)
+    total = float(np.sum(measure)) or 1.0
+    order = sorted(range(k), key=lambda c: (int(ckey[c]), -round(float(measure[c]) / total, 9),
+                                            tuple(int(v) for v in bblo[c])))
+    rank = np.empty(k, dtype=np.int64)
+    rank[np.array(order, dtype=np.int64)] = np.arange(k)
+    return rank
+
+
+def _renumber(comp, rank):
+    """Component numbers replaced by ids (-1 stays)."""
+    return np.where(comp >= 0, rank[np.maximum(comp, 0)], -1) if rank.size else comp.copy()
+
+
+def _describe_all(m: Map, comp, k, ckey, describe):
+    """(:class:`Component` list in id order, ``rank``: the id of each
+    component number) of the ``k`` components of ``comp``."""
+    r = m.region
+    count, frac, best, blo, bhi = _component_stats(comp, m.level, m.coords, k, m.depth)
+    vol = float(np.prod(r.hi - r.lo))
+    cell = (r.hi - r.lo) / float(2 ** m.depth)
+    rank = canonical_order(ckey, frac, blo)
+    out = [None] * k
+    for c in range(k):
+        b = best[c]
+        w = (r.hi - r.lo) / 2.0 ** int(m.level[b])
+        centre = r.lo + (m.coords[b] + 0.5) * w
+        out[rank[c]] = Component(
+            id=int(rank[c]), key=int(ckey[c]), label=describe(int(ckey[c])),
+            measure=float(frac[c] * vol), leaves=int(count[c]),
+            point=[float(v) for v in centre],
+            bbox=[[float(v) for v in r.lo + blo[c] * cell],
+                  [float(v) for v in r.lo + bhi[c] * cell]])
+    return out, rank
+
+
+def components(m: Map, key: np.ndarray, describe, periodic=None) -> Components:
     """Connected components of the leaves with equal ``key >= 0``.
 
     Parameters
@@ -95,67 +178,32 @@ def components(m: Map, key: np.ndarray, describe, graph=None) -> Components:
         Leaves with ``key < 0`` take no part.
     describe : callable
         ``describe(key) -> dict``, the label reported for a component.
-    graph : optional
-        A cached :func:`leaf_graph`.
+    periodic : sequence of bool, optional
+        Which axes are glued (default the region's: phi = +-pi).
 
     Returns
     -------
     Components
         ``(component, regions)``: the component of each leaf (-1 outside)
-        and the components as :class:`Component`, by decreasing measure.
+        and the components as :class:`Component`, with ids by
+        :func:`canonical_order`.
     """
-    src, nb = graph if graph is not None else leaf_graph(m)
     key = np.asarray(key, dtype=np.int64)
-    same = (key[src] >= 0) & (key[src] == key[nb])
-    L = m.n_leaves
-    adj = coo_matrix((np.ones(int(same.sum()), dtype=np.int8), (src[same], nb[same])),
-                     shape=(L, L))
-    _, raw = connected_components(adj, directed=False)
-    raw = np.where(key >= 0, raw, -1)
-    inside = raw >= 0
-    uniq, comp_in = np.unique(raw[inside], return_inverse=True)
-    meas = m.measures()
-    lo, hi = m.box_bounds()
-    k = len(uniq)
-    total = np.bincount(comp_in, weights=meas[inside], minlength=k)
-    count = np.bincount(comp_in, minlength=k)
-    rank = np.argsort(-total, kind="stable")
-    new_id = np.empty(k, dtype=np.int64)
-    new_id[rank] = np.arange(k)
-    comp = np.full(L, -1, dtype=np.int64)
-    comp[inside] = new_id[comp_in]
-    idx = np.flatnonzero(inside)
-    # leaves sorted by component, largest leaf first: the first of each run is
-    # the component's interior point (centre of its largest leaf), and the
-    # runs give the bounding boxes in one reduceat, O(L log L) for any number
-    # of components (a loop over components would be O(k L))
-    order = idx[np.lexsort((-meas[idx], comp[idx]))]
-    first = np.flatnonzero(np.r_[True, np.diff(comp[order]) != 0]) if k else \
-        np.zeros(0, dtype=np.int64)
-    best = order[first]                     # component r = comp[best[r]] = r
-    bb_lo = np.minimum.reduceat(lo[order], first, axis=0) if k else lo[:0]
-    bb_hi = np.maximum.reduceat(hi[order], first, axis=0) if k else hi[:0]
-    regions = []
-    for r in range(k):
-        b = best[r]
-        regions.append(Component(
-            id=r, key=int(key[b]), label=describe(int(key[b])),
-            measure=float(total[rank[r]]), leaves=int(count[rank[r]]),
-            point=[float(v) for v in 0.5 * (lo[b] + hi[b])],
-            bbox=[[float(v) for v in bb_lo[r]], [float(v) for v in bb_hi[r]]]))
-    return Components(comp, regions)
+    per = m.region.periodic if periodic is None else periodic
+    raw, k = label_components(m.level, m.coords, key, m.depth, per)
+    ckey = np.zeros(k, dtype=np.int64)
+    ckey[raw[raw >= 0]] = key[raw >= 0]
+    regions, rank = _describe_all(m, raw, k, ckey, describe)
+    return Components(_renumber(raw, rank), regions)
 
 
 def sampled_label(m: Map) -> np.ndarray:
-    """The label of each leaf for region building.
+    """The label of each leaf as samples read it (pictures, :meth:`Map.label_at`).
 
     A uniform leaf keeps its proved label. A boundary leaf whose sampled
-    labels (centre and corners) all agree takes that label: the zero set of a
-    discriminant also has curves along which the label does not change (two
-    complex root pairs meeting in the joint space, where dkp stays 0), and
-    the interval test can never accept boxes on them; without this rule such
-    curves would cut one region into several. Leaves with mixed samples stay
-    out (-1).
+    labels (centre and corners) all agree takes that label; leaves with mixed
+    samples give -1. Regions are not built from it (a leaf whose samples
+    agree can still hold a boundary): see :func:`region_key`.
     """
     seen = m.seen
     valid = seen >= 0
@@ -163,34 +211,204 @@ def sampled_label(m: Map) -> np.ndarray:
     return np.where(m.label >= 0, m.label, np.where(agree, seen[:, 0], -1)).astype(np.int64)
 
 
-def label_regions(m: Map, graph=None) -> Components:
-    """Components of leaves with one label (see :func:`sampled_label`).
+def count_sampled(m: Map) -> bool:
+    """Whether the map's box test proves the DKP count on no reachable
+    workspace leaf while it proves reachability and the sign of det A on some.
+
+    The fast map of a mechanism without an equation of its characteristic
+    surfaces and with a large DKP (the 3-RPR) decides the count on a
+    workspace box only by the fibre test, which fails on the boxes of a fast
+    map. Its label regions then read the count from samples
+    (:func:`region_key`) and say so (``Regions.basis``); a map that proves
+    the count anywhere (the RPR-2PRR, the five-bar) never reads it from
+    samples.
+    """
+    if m.region.space != WORKSPACE:
+        return False
+    both = (m.proven & (W_REACH | W_SP)) == (W_REACH | W_SP)
+    reach = both & ((m.seen[:, 0] & 1) > 0)
+    return bool(reach.any()) and not bool((reach & ((m.proven & W_DKP) > 0)).any())
+
+
+def region_key(label, proven, seen, sampled: bool) -> np.ndarray:
+    """The key of leaves for label regions: the proved label, -1 for a leaf
+    whose label is not proved; with ``sampled`` (:func:`count_sampled`), also
+    the label of a leaf whose reachability and det A sign are proved and
+    whose samples agree on the rest."""
+    key = np.asarray(label).astype(np.int64)
+    if not sampled:
+        return key
+    valid = seen >= 0
+    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
+    both = (np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)
+    return np.where(key >= 0, key, np.where(both & agree, seen[:, 0], -1)).astype(np.int64)
+
+
+class Regions(NamedTuple):
+    """Label regions of a map (:func:`label_regions`).
+
+    Attributes
+    ----------
+    component : (L,) int64 array
+        The region (index into ``regions``) of each leaf; -1 for a leaf whose
+        label is not proved, or that lies in an unresolved piece.
+    regions : list of Component
+        Ids by :func:`canonical_order`.
+    unresolved : list of dict
+        Pieces whose join to a region of their label is not settled within
+        the budget: ``label``, ``measure``, ``leaves``, ``point``, ``bbox``
+        and ``next_to`` (the id of the region it may belong to).
+    joins : dict
+        ``proved`` (number of joins), ``boxes`` (boxes the local refinement
+        classified), ``level`` (its deepest level), ``pieces`` (components of
+        proved leaves before the joins) and, for label regions, ``basis``:
+        ``"proved"``, or ``"count sampled"`` where the map proves no DKP
+        count (:func:`count_sampled`).
+    """
+
+    component: np.ndarray
+    regions: list
+    unresolved: list
+    joins: dict
+
+
+def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
+           max_boxes: int | None = None) -> Regions:
+    """Components of the leaves with one ``key >= 0``, with proved joins.
+
+    Parameters
+    ----------
+    m : Map
+    key : (L,) int array
+        The proved key of each leaf, -1 for a leaf that takes no part.
+    describe : callable
+        ``describe(key) -> dict``.
+    child_key : callable
+        ``child_key(boxes, level) -> keys``, the same key from the fast map's
+        test on finer boxes (:func:`octree.joins.label_keys`).
+    levels, max_boxes : int, optional
+        Budget of the local refinement (:data:`octree.joins.JOIN_LEVELS`,
+        :data:`octree.joins.JOIN_BOXES`); ``levels=0`` joins nothing.
 
     Returns
     -------
-    Components
-        ``(component, regions)``, see :func:`components`.
+    Regions
     """
+    from . import joins as jn
+
+    key = np.asarray(key, dtype=np.int64)
+    index = sorted_leaf_keys(m.level, m.coords, m.depth)
+    raw, k = label_components(m.level, m.coords, key, m.depth, m.region.periodic, index)
+    levels = jn.JOIN_LEVELS if levels is None else levels
+    if levels > 0:
+        j = jn.prove_joins(m, key, raw, k, child_key, levels=levels,
+                           max_boxes=jn.JOIN_BOXES if max_boxes is None else max_boxes,
+                           index=index)
+        group, unsettled = j.group, j.unsettled
+        info = {"proved": len(j.joins), "boxes": j.boxes, "level": j.level, "pieces": k}
+    else:
+        group, unsettled = np.arange(k), []
+        info = {"proved": 0, "boxes": 0, "level": m.depth, "pieces": k}
+    # one number per group, the groups renumbered 0..g-1
+    roots, gnum = np.unique(group, return_inverse=True)
+    merged = np.where(raw >= 0, gnum[np.maximum(raw, 0)], -1)
+    g = roots.size
+    gkey = np.zeros(g, dtype=np.int64)
+    gkey[merged[merged >= 0]] = key[merged >= 0]
+    pieces, rank = _describe_all(m, merged, g, gkey, describe)
+    # the smaller group of each unsettled pair is unresolved
+    by_id = {int(rank[x]): x for x in range(g)}
+    meas = {p.id: p.measure for p in pieces}
+    partner = {}
+    for a, b in unsettled:
+        ia, ib = int(rank[gnum[a]]), int(rank[gnum[b]])
+        small, big = (ia, ib) if (meas[ia], -ia) < (meas[ib], -ib) else (ib, ia)
+        partner.setdefault(small, big)
+    keep = [p for p in pieces if p.id not in partner]
+    # final ids: canonical among the regions kept
+    new = canonical_order([p.key for p in keep], [p.measure for p in keep],
+                          [p.bbox[0] for p in keep])
+    final = np.full(g, -1, dtype=np.int64)
+    regions = [None] * len(keep)
+    for p, rid in zip(keep, new):
+        final[by_id[p.id]] = rid
+        regions[rid] = p
+    unresolved = []
+    for pid in sorted(partner, key=lambda i: -meas[i]):
+        row = pieces[pid].as_dict()
+        del row["id"]
+        nxt = int(final[by_id[partner[pid]]])
+        row["next_to"] = nxt if nxt >= 0 else None
+        unresolved.append(row)
+    for p, rid in zip(keep, new):
+        p.id = int(rid)
+    comp = np.where(merged >= 0, final[np.maximum(merged, 0)], -1)
+    return Regions(comp, regions, unresolved, info)
+
+
+def label_regions(m: Map, **budget) -> Regions:
+    """Regions of one proved label (basic regions of the workspace, paper II.E),
+    with proved joins (module notes).
+
+    Parameters
+    ----------
+    m : Map
+    **budget
+        ``levels``, ``max_boxes`` of :func:`joined`.
+
+    Returns
+    -------
+    Regions
+
+    Examples
+    --------
+    >>> from octree import build_map
+    >>> r = label_regions(build_map("workspace", "y=0.5", depth=8))
+    >>> sum(1 for g in r.regions if g.label["reachable"])
+    6
+    """
+    from .joins import label_keys
     sp = m.region.space
-    return components(m, sampled_label(m), lambda c: decode(sp, c), graph)
+    describe = decoder(m)
+    sampled = count_sampled(m)
+    out = joined(m, region_key(m.label, m.proven, m.seen, sampled), lambda c: describe(sp, c),
+                 label_keys(m, sampled), **budget)
+    out.joins["basis"] = "count sampled" if sampled else "proved"
+    return out
 
 
-def w_aspects(m: Map, graph=None) -> Components:
-    """W-aspects (section II.C): components of the reachable set with one sign of det A.
+def decoder(m: Map):
+    """``decode(space, code)`` of the map's mechanism."""
+    if getattr(m.geom, "mechanism", None) is not None:
+        from .generic import pipeline
+        return pipeline(m.geom.mechanism).decode
+    return decode
+
+
+def w_aspect_key(proven, centre) -> np.ndarray:
+    """The W-aspect key of leaves: 1 (det A > 0) or 0 (det A < 0) where
+    reachability and the sign of S_P are proved, else -1."""
+    f = fields(WORKSPACE, np.asarray(centre))
+    ok = ((np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)) & f["reachable"]
+    return np.where(ok, (f["sp_sign"] > 0).astype(np.int64), -1)
+
+
+def w_aspects(m: Map, **budget) -> Regions:
+    """W-aspects (section II.C): components of the reachable set with one sign
+    of det A, with proved joins (:func:`joined`).
 
     A leaf belongs when reachability and the sign of S_P are proved on it,
     so leaves mixed only in their DKP count (on S_C) still join their aspect.
     """
     if m.region.space != WORKSPACE:
         raise ValueError("W-aspects are regions of the workspace")
-    f = fields(WORKSPACE, m.seen[:, 0])
-    ok = ((m.proven & (W_REACH | W_SP)) == (W_REACH | W_SP)) & f["reachable"]
-    key = np.where(ok, (f["sp_sign"] > 0).astype(np.int64), -1)
-    return components(m, key, lambda k: {"reachable": True, "sp_sign": 1 if k else -1},
-                      graph)
+    from .joins import w_aspect_keys
+    return joined(m, w_aspect_key(m.proven, m.seen[:, 0]),
+                  lambda k: {"reachable": True, "sp_sign": 1 if k else -1},
+                  w_aspect_keys(m), **budget)
 
 
-def q_aspects(m: Map, sign: int, graph=None) -> Components:
+def q_aspects(m: Map, sign: int) -> Components:
     """Q-aspects (section II.C) of one det A sign: per working mode, the joint
     points with at least one DKP solution of that sign.
 
@@ -210,4 +428,4 @@ def q_aspects(m: Map, sign: int, graph=None) -> Components:
     def describe(k):
         return {"mode": list(MODES[k]), "sp_sign": sign}
 
-    return components(m, key, describe, graph)
+    return components(m, key, describe)

@@ -12,33 +12,28 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
-from certify.adjacency import leaf_graph
 from certify.cusps import find_cusps
 from certify.errors import InputError
 from certify.geometry import Geometry
-from certify.labels import decode
 
-from .domains import FRAGMENT, analyze_map, basic_components, shared_modes
+from .domains import analyze_map, basic_components, shared_modes
 from .model import MODES
-from .regions import components, sampled_label
+from .regions import label_regions
 from .subdivision import build_map
 from .trajectory import FIG10_PATH, analyze_trajectory
 
 
 def region_counts(m) -> dict:
-    """Regions of constant label, phi periodic and cut at phi = pi (fragments apart)."""
+    """Label regions, phi periodic and cut at phi = pi (joins proved, unresolved
+    pieces apart: :func:`octree.regions.label_regions`)."""
     out = {}
     for name, periodic in (("periodic", m.region.periodic),
                            ("cut_at_pi", tuple(False for _ in m.region.periodic))):
         mm = replace(m, region=replace(m.region, periodic=periodic))
-        _, regs = components(mm, sampled_label(mm), lambda c: decode(m.region.space, c),
-                             leaf_graph(mm))
-        reach = [r for r in regs if r.label.get("reachable")]
-        total = sum(r.measure for r in reach)
-        big = [r for r in reach if r.measure >= FRAGMENT * total]
-        out[name] = {"reachable": len(big),
-                     "unreachable": sum(1 for r in regs if not r.label.get("reachable")),
-                     "fragments": len(reach) - len(big)}
+        lr = label_regions(mm)
+        out[name] = {"reachable": sum(1 for r in lr.regions if r.label.get("reachable")),
+                     "unreachable": sum(1 for r in lr.regions if not r.label.get("reachable")),
+                     "unresolved": len(lr.unresolved)}
     return out
 
 
@@ -68,8 +63,9 @@ def paper_table(an, counts, cusps, fig10, three_d: bool) -> list[dict]:
             "the paper's tan-half substitution cuts the slice at phi = pi, which splits "
             f"regions crossing it: {p['reachable']} -> {c['reachable']}; the one region "
             "still missing is not explained by the cut, a tangency or our resolution "
-            "(the count is stable from depth 8 to 14 and fragments are proved joined "
-            "by `udom certify --refine`); the paper does not list its 10 regions")
+            "(the count is the same at every depth from 8 to 18, the pieces cut off at the "
+            "cusp projections joined by proved chains of finer boxes, octree.joins); the "
+            "paper does not list its 10 regions")
     nd = len(an.domains)
     row("uniqueness domains per working mode (Fig. 9)", 4, nd, nd == 4,
         "maximal connected unions of basic regions of one aspect with disjoint images; "
@@ -193,7 +189,7 @@ def _mode_entry(an, k: int, names, seconds: float) -> dict:
                for d in an.domains]
     return {"mode": list(names[k]), "mode_index": k, "map_mode": kin.mode,
             "leaves": an.map.n_leaves, "seconds": seconds,
-            "w_aspects": an.w_aspects, "w_aspect_fragments": an.w_aspect_fragments,
+            "w_aspects": an.w_aspects, "w_aspects_unresolved": an.w_aspects_unresolved,
             "basic_regions": [r.as_dict() | {"w_aspect": in_aspect[r.id]}
                               for r in an.regions],
             "adjacency": [list(p) for p in an.adjacency], "overlaps": an.overlaps,
@@ -253,7 +249,7 @@ def analyze_mechanism(mech, slice_text: str | None = None, *, depth: int | None 
            "region_counts": None, "paper": []}
     if shared:
         first = per_mode[0]
-        out.update({key: first[key] for key in ("leaves", "w_aspects", "w_aspect_fragments",
+        out.update({key: first[key] for key in ("leaves", "w_aspects", "w_aspects_unresolved",
                                                 "basic_regions", "adjacency", "overlaps",
                                                 "notes")})
     out["seconds"] = time.perf_counter() - t0
@@ -270,7 +266,7 @@ def text_mechanism(out: dict) -> str:
              f"{out['seconds']:.1f} s)"]
     for e in out["modes"]:
         lines.append(f"working mode {e['mode_index']} {e['mode']}: {e['leaves']} leaves, "
-                     f"{e['w_aspects']} W-aspects ({e['w_aspect_fragments']} fragments), "
+                     f"{e['w_aspects']} W-aspects ({e['w_aspects_unresolved']} unresolved), "
                      f"{len(e['basic_regions'])} basic regions, {len(e['domains'])} "
                      f"uniqueness domains ({e['seconds']:.1f} s)")
         if shared and e is not out["modes"][0]:

@@ -1,4 +1,6 @@
 """Subdivision, regions and files of the map engine (issue 2)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -8,7 +10,7 @@ from scipy.sparse.csgraph import connected_components
 from certify.labels import J_FULL, W_FULL, fields
 from octree import InputError, Map, build_map, label_regions, q_aspects, w_aspects
 from octree.labels import point_labels
-from octree.regions import leaf_graph
+from certify.adjacency import leaf_graph
 
 
 def _dense_regions(code, periodic_axis1=True):
@@ -44,7 +46,7 @@ def test_regions_match_a_dense_grid(slice_map):
     code = _grid_codes(m.region.space_name, m.region, n)
     dense = _dense_regions(code)
     cell = np.prod(m.region.hi - m.region.lo) / n ** 2
-    _, regs = label_regions(m)
+    regs = label_regions(m).regions
     bmeasure = m.measures()[m.boundary].sum()
     total = np.prod(m.region.hi - m.region.lo)
     small = 1e-3 * total
@@ -82,9 +84,8 @@ def test_joint_label_measures_match_a_dense_grid(joint_map):
 
 
 def test_region_across_phi_pi_is_one_region(slice_map):
-    _, regs = label_regions(slice_map)
+    comp, regs = label_regions(slice_map)[:2]
     lo, hi = slice_map.box_bounds()
-    comp, _ = label_regions(slice_map)
     top = comp[(hi[:, 1] >= slice_map.region.hi[1] - 1e-12) & (comp >= 0)]
     bottom = comp[(lo[:, 1] <= slice_map.region.lo[1] + 1e-12) & (comp >= 0)]
     crossing = set(top.tolist()) & set(bottom.tolist())
@@ -94,10 +95,8 @@ def test_region_across_phi_pi_is_one_region(slice_map):
         assert regs[r].bbox[0][1] == pytest.approx(slice_map.region.lo[1])
         assert regs[r].bbox[1][1] == pytest.approx(slice_map.region.hi[1])
     # cutting the seam would give more components
-    src, nb = leaf_graph(slice_map)
-    cut = np.abs(lo[src, 1] - lo[nb, 1]) < np.pi
-    _, regs_cut = label_regions(slice_map, (src[cut], nb[cut]))
-    assert len(regs_cut) > len(regs)
+    cut = replace(slice_map, region=replace(slice_map.region, periodic=(False, False)))
+    assert len(label_regions(cut).regions) > len(regs)
 
 
 @pytest.mark.parametrize("space,sl", [("workspace", "y=0.5"), ("joint", "alpha2=0.2")])
@@ -151,7 +150,7 @@ def test_root_box_samples_miss_sc_negative_area(paper):
 
 
 def test_aspects_of_the_paper_slices(slice_map, joint_map):
-    _, wa = w_aspects(slice_map)
+    wa = w_aspects(slice_map).regions
     assert len(wa) >= 2
     assert {a.label["sp_sign"] for a in wa} == {1, -1}
     _, qa = q_aspects(joint_map, 1)
@@ -200,7 +199,7 @@ def test_interrupted_save_leaves_no_file(tmp_path, slice_map, monkeypatch):
 def test_3d_workspace_map_runs_and_has_two_aspects():
     m = build_map("workspace", None, depth=5, min_depth=3)
     assert m.region.ndim == 3
-    _, wa = w_aspects(m)
+    wa = w_aspects(m).regions
     big = [a for a in wa if a.measure > 1.0]
     assert {a.label["sp_sign"] for a in big} == {1, -1}
 

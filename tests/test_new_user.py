@@ -224,14 +224,15 @@ def test_compile_notice_only_when_cold(tmp_path, monkeypatch):
 
 def test_named_results_unpack_as_before():
     from octree.refine import Refined, refine
-    from octree.regions import Components, label_regions, q_aspects, w_aspects
+    from octree.regions import Components, Regions, label_regions, q_aspects, w_aspects
     m = build_map("workspace", "y=0.5", depth=5)
     r = label_regions(m)
-    assert isinstance(r, Components) and r._fields == ("component", "regions")
-    comp, regs = r
-    assert comp is r.component and regs is r.regions
+    assert isinstance(r, Regions)
+    assert r._fields == ("component", "regions", "unresolved", "joins")
+    comp, regs, unresolved, joins = r
+    assert comp is r.component and regs is r.regions and unresolved is r.unresolved
     assert all(reg.id == i for i, reg in enumerate(r.regions))
-    assert isinstance(w_aspects(m), Components)
+    assert isinstance(w_aspects(m), Regions)
     jm = build_map("joint", "alpha2=asin(1/6)", depth=4)
     assert isinstance(q_aspects(jm, 1), Components)
     out = refine(jm, levels=1)

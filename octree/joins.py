@@ -1,0 +1,398 @@
+"""Proved joins of regions: local refinement between pieces of one label.
+
+A fast map's region is a connected set of leaves whose label the interval
+test proved (:func:`octree.regions.components`). Where a region narrows below
+the leaf size, next to a cusp projection where S_C touches S_P, or at a neck
+of an aspect, leaves that straddle the boundary cut a piece off it: the same
+true region then shows as several components of one label, and their number
+grows with the depth (10 reachable components of the paper's slice y = 1/2 at
+depth 10, 124 at depth 18). Merging small pieces by a measure threshold, as the
+"largest ratio" filter of Caro et al. (2014) does, is a guess; here a join is
+*proved*:
+
+1. *Connectors.* An unproved leaf is a connector when two components of one
+   label both touch it, or touch it and an unproved neighbour of it (two
+   hops). Nothing else is refined.
+2. *Local refinement.* The connectors are split into their 2^n children, which
+   the fast map's own box test (:func:`box_test`) classifies and labels; the
+   children, with the proved leaves around the connectors (the *rim*), form a
+   small leaf set whose components are computed as the map's are
+   (:func:`certify.adjacency.label_components`, a partial set's gaps
+   separate). A component of it that holds rim leaves of two components is a
+   chain of leaves with one proved label between them: **a proved join**
+   (closed boxes sharing faces, the label proved constant on each). Children
+   that are connectors again are split again, at most ``levels`` levels below
+   the map and ``max_boxes`` boxes in all.
+3. *Unresolved.* A pair of components of one label that still shares a
+   connector when the budget is spent is not settled: the smaller of the two
+   goes to the ``unresolved`` list with its measure, never into the regions.
+   No separation is proved; two components listed as different regions are
+   components of the proved leaves that no connector joins (they may still
+   meet at isolated points, such as the tip of two horns at a cusp
+   projection, which a chain of boxes cannot cross anyway).
+
+The joins are computed, not stored: the map keeps its leaves and a loaded map
+gives the same joins again (the box test is deterministic).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from certify.adjacency import face_neighbour, label_components, sorted_leaf_keys
+from certify.jit import jit
+
+#: levels of local refinement below a connector (a horn of S_C and S_P
+#: narrows quadratically towards its tip, so a piece cut off at the leaf size
+#: is joined within a few levels; the budget stops a tip that is a true point
+#: of contact)
+JOIN_LEVELS = 8
+#: boxes the local refinement may classify in all
+JOIN_BOXES = 400_000
+#: steps through unproved leaves within which two components of one label
+#: make their leaves connectors (a piece of a horn can lie a few leaves from
+#: the rest of it along the horn)
+JOIN_HOPS = 8
+#: ids an unproved leaf keeps (more are dropped: fewer connectors, never a
+#: wrong join)
+WIDTH = 6
+
+
+class Join(NamedTuple):
+    """Two components proved to lie in one region.
+
+    Attributes
+    ----------
+    a, b : int
+        The components (numbers of :func:`certify.adjacency.label_components`).
+    level : int
+        Level of the finest leaf of the local refinement when the chain was
+        found.
+    """
+
+    a: int
+    b: int
+    level: int
+
+
+class Joins(NamedTuple):
+    """What :func:`prove_joins` returns.
+
+    Attributes
+    ----------
+    group : (k,) int64 array
+        For each component, the smallest component it is proved joined to
+        (itself if none): the components of one region share their group.
+    joins : list of Join
+    unsettled : list of (int, int)
+        Pairs of groups of one label that still share a connector when the
+        budget is spent.
+    boxes : int
+        Boxes classified by the local refinement.
+    level : int
+        Deepest level it reached (the map's depth if nothing was refined).
+    """
+
+    group: np.ndarray
+    joins: list
+    unsettled: list
+    boxes: int
+    level: int
+
+
+def box_test(m):
+    """``(classify, label, full)``: the fast map's box test of ``m``'s region
+    (:func:`octree.subdivision.box_test`, :meth:`octree.generic.Pipeline.box_test`)."""
+    if getattr(m.geom, "mechanism", None) is not None:
+        from .generic import pipeline
+        return pipeline(m.geom.mechanism).box_test(m.region, m.geom.mode)
+    from .subdivision import box_test as paper_box_test
+    return paper_box_test(m.region, m.geom)
+
+
+@jit
+def _neighbour_table(coords, level, rows, depth, periodic, sorted_keys, order):
+    """The leaf across each face of each leaf of ``rows`` (-1: none), (R, 2n)."""
+    n = coords.shape[1]
+    out = np.full((rows.shape[0], 2 * n), -1, dtype=np.int64)
+    cell = np.empty(n, dtype=np.int64)
+    for r in range(rows.shape[0]):
+        for f in range(2 * n):
+            out[r, f] = face_neighbour(coords, level, rows[r], f, depth, periodic,
+                                       sorted_keys, order, cell)
+    return out
+
+
+@jit
+def _csr(table, slot, symmetric):
+    """The graph of unproved leaves (rows) from their neighbour table, as CSR
+    (indptr, indices). ``symmetric`` adds each edge in both directions: a
+    leaf's table misses its finer neighbours (they find it from their side),
+    which only a map with unproved leaves above its finest level has."""
+    R, F = table.shape
+    deg = np.zeros(R + 1, dtype=np.int64)
+    for r in range(R):
+        for f in range(F):
+            v = table[r, f]
+            if v >= 0 and slot[v] >= 0:
+                deg[r + 1] += 1
+                if symmetric:
+                    deg[slot[v] + 1] += 1
+    indptr = np.cumsum(deg)
+    fill = indptr[:-1].copy()
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    for r in range(R):
+        for f in range(F):
+            v = table[r, f]
+            if v >= 0 and slot[v] >= 0:
+                indices[fill[r]] = slot[v]
+                fill[r] += 1
+                if symmetric:
+                    indices[fill[slot[v]]] = r
+                    fill[slot[v]] += 1
+    return indptr, indices
+
+
+@jit
+def _trace(r, parent, mark):
+    while r >= 0 and not mark[r]:
+        mark[r] = True
+        r = parent[r]
+
+
+@jit
+def _connectors(table, indptr, indices, key, cid, keys, hops):
+    """Connector marks of the unproved leaves (rows of ``table``): for each
+    label key, a breadth-first search through unproved leaves from the
+    components of that key, each leaf claimed by the nearest; where two
+    claims of different components meet within ``hops`` steps in all, the
+    leaves of both shortest paths are connectors (module notes, step 1).
+    Also returns the pairs of ``cid`` that met, as an (M, 2) array."""
+    R, F = table.shape
+    near = np.full(R, -1, dtype=np.int64)
+    dist = np.zeros(R, dtype=np.int64)
+    parent = np.full(R, -1, dtype=np.int64)
+    mark = np.zeros(R, dtype=np.bool_)
+    queue = np.empty(R, dtype=np.int64)
+    pairs = np.empty((0, 2), dtype=np.int64)
+    found = []
+    for L in keys:
+        head = 0
+        tail = 0
+        for r in range(R):
+            near[r] = -1
+            parent[r] = -1
+            for f in range(F):
+                v = table[r, f]
+                if v >= 0 and key[v] == L:
+                    if near[r] < 0:
+                        near[r] = cid[v]
+                        dist[r] = 1
+                        queue[tail] = r
+                        tail += 1
+                    elif near[r] != cid[v]:          # touches two: one hop
+                        mark[r] = True
+                        found.append((min(near[r], cid[v]), max(near[r], cid[v])))
+        while head < tail:
+            r = queue[head]
+            head += 1
+            for e in range(indptr[r], indptr[r + 1]):
+                s = indices[e]
+                if near[s] < 0:
+                    if dist[r] < hops:
+                        near[s] = near[r]
+                        dist[s] = dist[r] + 1
+                        parent[s] = r
+                        queue[tail] = s
+                        tail += 1
+                elif near[s] != near[r] and dist[s] + dist[r] <= hops:
+                    _trace(r, parent, mark)
+                    _trace(s, parent, mark)
+                    found.append((min(near[r], near[s]), max(near[r], near[s])))
+    if len(found):
+        pairs = np.empty((len(found), 2), dtype=np.int64)
+        for i in range(len(found)):
+            pairs[i, 0] = found[i][0]
+            pairs[i, 1] = found[i][1]
+    return mark, pairs
+
+
+def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
+    """(unproved rows, their neighbour table, connector marks, pairs that met)."""
+    rows = np.flatnonzero(key < 0)
+    table = _neighbour_table(coords, level, rows, depth, periodic, *index)
+    slot = np.full(level.shape[0], -1, dtype=np.int64)
+    slot[rows] = np.arange(rows.size)
+    indptr, indices = _csr(table, slot, symmetric)
+    keys = np.unique(key[key >= 0])
+    mark, pairs = _connectors(table, indptr, indices, key, cid, keys, hops)
+    # a connector's unproved neighbours too: a tube around the paths, since
+    # the chain of finer leaves need not follow the coarse path
+    tube = mark.copy()
+    for f in range(table.shape[1]):
+        v = table[mark, f]
+        v = v[v >= 0]
+        tube[slot[v][slot[v] >= 0]] = True
+    return rows, table, tube, pairs
+
+
+def reach(depth: int) -> int:
+    """Steps a connector may span at a depth: ``max(8, 2**(depth/2) / 4)``.
+
+    A horn between S_P and S_C of width ``c s**2`` at distance ``s`` from its
+    tip holds a leaf of side ``h`` from ``s ~ sqrt(h / c)`` on, and isolated
+    leaves fit a little nearer the tip: the gap between a piece and the rest
+    of its horn is of order ``sqrt(h / c)``, that is ``1 / sqrt(h c)`` leaves,
+    which grows as ``2**(depth/2)`` (7 steps were measured at depth 14 on the
+    paper's slice, 4 times below this reach). In units of the domain the
+    reach shrinks as the depth grows, so two regions of one label at a fixed
+    distance are never connectors at a fine enough depth.
+    """
+    return max(8, int(2.0 ** (depth / 2) / 4))
+
+
+def label_keys(m, sampled: bool = False):
+    """``keys(boxes, level)``: the key of :func:`octree.regions.region_key` of
+    boxes (the label code of each box the fast map's test proves uniform, -1
+    for the others; with ``sampled``, see there)."""
+    from .regions import region_key
+    classify, label, full = box_test(m)
+    k_seen = 2 ** m.region.ndim + 1
+
+    def keys(boxes, level):
+        bits = classify(boxes, level)
+        lab, seen = label(boxes, level, bits == full, k_seen)
+        return region_key(lab, bits, seen, sampled)
+    return keys
+
+
+def w_aspect_keys(m):
+    """``keys(boxes, level)``: the W-aspect key of each box
+    (:func:`octree.regions.w_aspect_key` of its proven bits and centre label)."""
+    from .regions import w_aspect_key
+    classify, label, full = box_test(m)
+    k_seen = 2 ** m.region.ndim + 1
+
+    def keys(boxes, level):
+        bits = classify(boxes, level)
+        _, seen = label(boxes, level, bits == full, k_seen)
+        return w_aspect_key(bits, seen[:, 0])
+    return keys
+
+
+def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
+                max_boxes: int = JOIN_BOXES, hops: int | None = None, index=None) -> Joins:
+    """Join components of one label by local refinement (module notes).
+
+    Parameters
+    ----------
+    m : octree.maps.Map
+    key : (L,) int array
+        The label of each proved leaf, -1 for the others.
+    comp : (L,) int array
+        Component of each leaf with ``key >= 0`` (``0 .. k-1``), as
+        :func:`certify.adjacency.label_components` gives it.
+    k : int
+        Number of components.
+    child_key : callable
+        ``child_key(boxes, level) -> keys`` of boxes (integer coordinates at
+        ``level``) from the fast map's own test, such as :func:`label_keys`.
+    levels, max_boxes : int
+        The budget: levels below the map's depth (capped by the deepest level
+        a map may have) and boxes classified.
+    hops : int, optional
+        Reach of the connectors in steps (default :func:`reach` of the depth).
+    index : tuple, optional
+        :func:`certify.adjacency.sorted_leaf_keys` of the map.
+
+    Returns
+    -------
+    Joins
+    """
+    from .subdivision import MAX_DEPTH, children
+
+    r = m.region
+    n = r.ndim
+    periodic = np.asarray(r.periodic, dtype=np.bool_)
+    key = np.asarray(key, dtype=np.int64)
+    group = np.arange(k, dtype=np.int64)
+
+    def root(a):
+        while group[a] != a:
+            group[a] = group[group[a]]
+            a = group[a]
+        return a
+
+    index = sorted_leaf_keys(m.level, m.coords, m.depth) if index is None else index
+    hops = reach(m.depth) if hops is None else hops
+    rows, table, marks, met = _marks(m.level, m.coords, key, comp, m.depth, periodic, index,
+                                     hops, bool(np.any(m.level[key < 0] < m.depth)))
+    joins = []
+    if not marks.any():
+        return Joins(group, joins, [], 0, m.depth)
+    if int(marks.sum()) * 2 ** n > max_boxes or m.depth >= MAX_DEPTH[n]:
+        return Joins(group, joins, sorted({tuple(p) for p in met.tolist()}), 0, m.depth)
+    # the local leaf set: the rim (proved leaves next to a connector, anchored
+    # to their component) and the connectors' children
+    rim = np.unique(table[marks][table[marks] >= 0])
+    rim = rim[key[rim] >= 0]
+    anchor_rim = comp[rim].astype(np.int64)
+    split = rows[marks]
+    lv = m.level[rim].astype(np.int64)
+    co = m.coords[rim].astype(np.int64)
+    lk = key[rim]
+    anchor = anchor_rim
+    top = min(m.depth + levels, MAX_DEPTH[n])
+    boxes = 0
+    deepest = m.depth
+    par_lv, par_co = m.level[split].astype(np.int64), m.coords[split].astype(np.int64)
+    while True:
+        # split the parents into children, labelled by the fast map's test
+        new_co = children(par_co)
+        new_lv = np.repeat(par_lv + 1, 2 ** n)
+        new_key = np.full(new_lv.size, -1, dtype=np.int64)
+        for L in np.unique(new_lv):
+            at = np.flatnonzero(new_lv == L)
+            new_key[at] = child_key(new_co[at], int(L))
+        boxes += new_lv.size
+        deepest = max(deepest, int(new_lv.max()))
+        lv = np.concatenate([lv, new_lv])
+        co = np.concatenate([co, new_co])
+        lk = np.concatenate([lk, new_key])
+        anchor = np.concatenate([anchor, np.full(new_lv.size, -1, dtype=np.int64)])
+        idx = sorted_leaf_keys(lv, co, deepest)
+        lc, kl = label_components(lv, co, lk, deepest, periodic, idx)
+        # a local component holding rim leaves of two groups joins them
+        cid = np.where(lk >= 0, lc + k, -1)       # fresh ids for pieces without rim
+        held = np.flatnonzero(anchor >= 0)
+        first = {}
+        for leaf in held:
+            c = int(lc[leaf])
+            a = root(int(anchor[leaf]))
+            if c in first:
+                b = root(first[c])
+                if a != b:
+                    lo_, hi_ = min(a, b), max(a, b)
+                    group[hi_] = lo_
+                    joins.append(Join(int(anchor[leaf]), int(first[c]), deepest))
+            else:
+                first[c] = int(anchor[leaf])
+        for c, a in first.items():
+            cid[lc == c] = root(a)
+        rows_l, table_l, marks_l, met = _marks(lv, co, lk, cid, deepest, periodic, idx,
+                                               reach(deepest), True)
+        todo = marks_l & (lv[rows_l] < top)
+        if not todo.any() or boxes + int(todo.sum()) * 2 ** n > max_boxes:
+            unsettled = sorted({(min(root(a), root(b)), max(root(a), root(b)))
+                                for a, b in met.tolist()
+                                if a < k and b < k and root(a) != root(b)})
+            break
+        # the split parents leave the set; their children join it
+        keep = np.ones(lv.size, dtype=bool)
+        keep[rows_l[todo]] = False
+        par_lv, par_co = lv[rows_l[todo]], co[rows_l[todo]]
+        lv, co, lk, anchor = lv[keep], co[keep], lk[keep], anchor[keep]
+    for a in range(k):
+        group[a] = root(a)
+    return Joins(group, joins, unsettled, boxes, deepest)
