@@ -60,7 +60,12 @@ coefficients, written with ``float.hex`` (exact round trip); a coefficient
 whose enclosure is a single float is used as that exact float. Every operation
 is computed in round-to-nearest and its lower end moved down and its upper end
 up by the primitive of :mod:`certify.intervals`: ``x - (phi |x| + eta)``
-(Rump et al., BIT 49, 2009), strictly beyond the rounded value. Taking one
+(Rump et al., BIT 49, 2009), strictly beyond the rounded value. It is
+emitted as three Numba intrinsics (:func:`_rdn`, :func:`_rup`, :func:`_rdnp`)
+that write those instructions (``fabs``, ``fmul``, ``fadd``, ``fsub``, no
+fast-math flag) inline: one typed call per rounded end instead of four
+operations roughly halves Numba's compile time; the tests check them against
+:func:`certify.intervals.round_down` / ``round_up`` bit for bit. Taking one
 rounding after the ``min`` of the four end products is sound: round-to-nearest
 is monotone, so the ``min`` of the rounded products is the rounded exact
 ``min``. Quantities that are nonnegative by construction (even powers,
@@ -124,6 +129,9 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
+from llvmlite import ir as llvmir
+from numba import types
+from numba.extending import intrinsic
 
 from . import intervals as ia
 from .jit import JIT_OPTIONS
@@ -151,6 +159,41 @@ _MEMORY: dict = {}
 # read at import: the key names the generator that runs, not the file after an edit
 with open(_HERE, "rb") as _fh:
     _SOURCE = _fh.read()
+
+
+# --- the rounding primitive as LLVM instructions ----------------------------------------
+def _step(builder, x):
+    # RN(RN(phi |x|) + eta): certify.intervals._step, the same instructions
+    fabs = builder.module.declare_intrinsic("llvm.fabs", [llvmir.DoubleType()])
+    m = builder.fmul(builder.call(fabs, [x]), llvmir.Constant(llvmir.DoubleType(), _PHI))
+    return builder.fadd(m, llvmir.Constant(llvmir.DoubleType(), _ETA))
+
+
+@intrinsic
+def _rdn(typingctx, x):
+    """``x - (phi |x| + eta)``: :func:`certify.intervals.round_down` for finite ``x``
+    (no fast-math flag: no contraction into an FMA)."""
+    def codegen(context, builder, signature, args):
+        return builder.fsub(args[0], _step(builder, args[0]))
+    return types.float64(types.float64), codegen
+
+
+@intrinsic
+def _rup(typingctx, x):
+    """``x + (phi |x| + eta)``: :func:`certify.intervals.round_up` for finite ``x``."""
+    def codegen(context, builder, signature, args):
+        return builder.fadd(args[0], _step(builder, args[0]))
+    return types.float64(types.float64), codegen
+
+
+@intrinsic
+def _rdnp(typingctx, x):
+    """``max(x - (phi |x| + eta), 0)``: a lower bound of a nonnegative quantity."""
+    def codegen(context, builder, signature, args):
+        r = builder.fsub(args[0], _step(builder, args[0]))
+        zero = llvmir.Constant(llvmir.DoubleType(), 0.0)
+        return builder.select(builder.fcmp_ordered(">", r, zero), r, zero)
+    return types.float64(types.float64), codegen
 
 
 # --- expression trees ---------------------------------------------------------------
@@ -398,19 +441,17 @@ class _Emitter:
         return f"t{self.n}"
 
     def _round(self, expr, step, pos=False):
-        # one assignment per name: Numba's SSA reconstruction of a reassigned
-        # name costs more than the rest of the compilation on a long body
+        # one statement per rounded end: the primitive of certify.intervals as an
+        # intrinsic (_rdn / _rup / _rdnp below), so Numba types one call where the
+        # written-out form cost four operations and a name each
         t = self._new()
-        self.lines.append(f"{t} = {expr}")
         if self.rigorous:
-            # the rounding primitive of certify.intervals, written out
-            u = self._new()
-            self.lines.append(f"{u} = {t} {step} (abs({t}) * _PHI + _ETA)")
-            t = u
-        if pos:
-            u = self._new()
-            self.lines.append(f"{u} = max({t}, 0.0)")
-            t = u
+            fn = "_rup" if step == "+" else ("_rdnp" if pos else "_rdn")
+            self.lines.append(f"{t} = {fn}({expr})")
+        elif pos:
+            self.lines.append(f"{t} = max({expr}, 0.0)")
+        else:
+            self.lines.append(f"{t} = {expr}")
         return t
 
     def _dn(self, expr):
@@ -633,6 +674,7 @@ def generate_source(bank, domain=None, rigorous=True, *, key=""):
         "import numpy as np",
         "",
         "from certify import intervals as _ia",
+        "from certify.codegen import _rdn, _rdnp, _rup",
         "from certify.jit import JIT_OPTIONS as _OPTIONS",
         "",
         f"_PHI = {_hex(_PHI)}",

@@ -354,3 +354,27 @@ def test_irrational_slices_enclose_arb_values(space, text, y_of, rng):
                     assert OL[i, k] < ball.lower() and ball.upper() < OH[i, k], (i, k)
     finally:
         flint.ctx.prec = old
+
+
+def test_rounding_intrinsics_are_the_interval_primitive():
+    # the generated code's _rdn / _rup / _rdnp give certify.intervals' round_down /
+    # round_up bit for bit on finite floats (the fast path sees no others)
+    import numba
+    from certify import intervals as ia
+
+    @numba.njit
+    def both(x):
+        return (codegen._rdn(x), ia.round_down(x), codegen._rup(x), ia.round_up(x),
+                codegen._rdnp(x), max(ia.round_down(x), 0.0))
+
+    rng = np.random.default_rng(4)
+    bits = rng.integers(0, 2 ** 63 - 1, 2000, dtype=np.int64)
+    vals = bits.view(np.float64)
+    vals = vals[np.isfinite(vals)]
+    vals = np.concatenate([vals, -vals, [0.0, -0.0, 5e-324, -5e-324, 1.0, -1.0,
+                                                     2.2250738585072014e-308, 0.1,
+                                                     1.7976931348623157e308]])
+    for v in vals:
+        a, b, c, d, e, f = both(float(v))
+        assert a == b and c == d and e == f, v
+        assert a < v < c
