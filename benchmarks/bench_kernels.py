@@ -146,7 +146,12 @@ def bench_bank(name, space, sl, n, repeat):
             ts[k].append(time.perf_counter() - t)
     load_after = load()
     rate = {k: n / statistics.median(v) for k, v in ts.items()}
-    per_round = lambda a, b: statistics.median(x / y for x, y in zip(ts[a], ts[b]))  # noqa: E731
+    def per_round(a, b):
+        return statistics.median(x / y for x, y in zip(ts[a], ts[b]))
+
+    def spread(a, b):
+        r = [x / y for x, y in zip(ts[a], ts[b])]
+        return [min(r), max(r)]
     return {
         "bank": name, "variables": list(bank.names), "polynomials": npoly,
         "terms": [int(bank.offsets[k + 1] - bank.offsets[k]) for k in range(npoly)],
@@ -155,6 +160,8 @@ def bench_bank(name, space, sl, n, repeat):
         "compiled_vs_interpreted": per_round("interpreted", "compiled"),
         "naive_vs_compiled": per_round("compiled", "naive"),
         "naive_vs_interpreted": per_round("interpreted", "naive"),
+        "compiled_vs_interpreted_range": spread("interpreted", "compiled"),
+        "naive_vs_compiled_range": spread("compiled", "naive"),
         "width_ratio_median": [float(np.nanmedian(ratio[k])) for k in range(npoly)],
         "width_ratio_max": [float(np.nanmax(ratio[k])) for k in range(npoly)],
         "generate_s": gen_s, "load_before": load_before, "load_after": load_after,
@@ -170,6 +177,8 @@ def markdown(res) -> str:
            f"warm-up, the three kernels in turn in each round. Run {res['date']}.",
            "",
            "### Box rate (boxes/s per thread) and ratios in the same run", "",
+           "Ratios: median over the rounds of the per-round ratio (its range over the "
+           "rounds in brackets).", "",
            "| bank | polys (terms) | interpreted | compiled | naive (not rigorous) "
            "| compiled / interpreted | naive / compiled | load (1, 5, 15 min) |",
            "|---|---|---:|---:|---:|---:|---:|---|"]
@@ -177,7 +186,11 @@ def markdown(res) -> str:
         out.append(f"| {r['bank']} | {r['polynomials']} ({sum(r['terms'])}) "
                    f"| {r['rate']['interpreted']:.3g} | {r['rate']['compiled']:.3g} "
                    f"| {r['rate']['naive']:.3g} | x{r['compiled_vs_interpreted']:.1f} "
-                   f"| x{r['naive_vs_compiled']:.2f} | {r['load_before']} / {r['load_after']} |")
+                   f"({r['compiled_vs_interpreted_range'][0]:.1f}-"
+                   f"{r['compiled_vs_interpreted_range'][1]:.1f}) "
+                   f"| x{r['naive_vs_compiled']:.2f} ({r['naive_vs_compiled_range'][0]:.2f}-"
+                   f"{r['naive_vs_compiled_range'][1]:.2f}) "
+                   f"| {r['load_before']} / {r['load_after']} |")
     out += ["", "### Compile time (fresh processes)", "",
             "| bank | generation s | cold compile, rigorous s | cold compile, naive s "
             "| warm load (cached) s |", "|---|---:|---:|---:|---:|"]
