@@ -93,8 +93,40 @@ def leaf_graph(m):
 # holds 4 bytes of parent per leaf beside the sorted keys.
 
 @jit
+def _spread2(v):
+    """Bits of ``v`` (< 2**32) at the even positions of a uint64."""
+    x = np.uint64(v) & np.uint64(0xFFFFFFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x0000FFFF0000FFFF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x00FF00FF00FF00FF)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    x = (x | (x << np.uint64(2))) & np.uint64(0x3333333333333333)
+    x = (x | (x << np.uint64(1))) & np.uint64(0x5555555555555555)
+    return x
+
+
+@jit
+def _spread3(v):
+    """Bits of ``v`` (< 2**21) at every third position of a uint64."""
+    x = np.uint64(v) & np.uint64(0x1FFFFF)
+    x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+    x = (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
+    return x
+
+
+@jit
 def _morton(cell, n, depth):
-    """Z-order key of one finest-grid cell (``cell[:n]``)."""
+    """Z-order key of one finest-grid cell (``cell[:n]``), the key of
+    :func:`morton_keys` (coordinate 0 the most significant of each group):
+    magic-number bit spreading for n = 2, 3 (depth <= 30 and 20), the bit
+    loop otherwise."""
+    if n == 2:
+        return (_spread2(cell[0]) << np.uint64(1)) | _spread2(cell[1])
+    if n == 3:
+        return ((_spread3(cell[0]) << np.uint64(2)) | (_spread3(cell[1]) << np.uint64(1))
+                | _spread3(cell[2]))
     key = np.uint64(0)
     for bit in range(depth - 1, -1, -1):
         for d in range(n):
@@ -191,27 +223,60 @@ def find_root(parent, i):
     return i
 
 
-@jit
-def _union_equal_keys(coords, level, key, depth, periodic, sorted_keys, order, parent):
+@pjit
+def _equal_neighbours(coords, level, key, depth, periodic, sorted_keys, order, p0, out):
+    """For the leaves at Z-order positions ``p0 .. p0 + len(out)``: the leaf
+    across each face when it has the same key (else -1). Parallel over
+    blocks; each search gallops from the leaf's own position."""
     n = coords.shape[1]
-    cell = np.empty(n, dtype=np.int64)
-    # leaves in Z-order: a leaf's neighbours lie near it in the key order, so
-    # consecutive searches share their cache lines (3x faster than by index)
-    for p in range(coords.shape[0]):
-        i = order[p]
-        if key[i] < 0:
-            continue
-        for f in range(2 * n):
-            j = face_neighbour(coords, level, i, f, depth, periodic, sorted_keys, order,
-                               cell, p)
-            if j >= 0 and key[j] == key[i]:
-                a = find_root(parent, i)
-                b = find_root(parent, j)
-                if a != b:
-                    if a < b:
-                        parent[b] = a
-                    else:
-                        parent[a] = b
+    R = out.shape[0]
+    for blk in prange((R + 4095) // 4096):
+        cell = np.empty(n, dtype=np.int64)
+        for r in range(blk * 4096, min(R, (blk + 1) * 4096)):
+            p = p0 + r
+            i = order[p]
+            for f in range(2 * n):
+                out[r, f] = -1
+                if key[i] < 0:
+                    continue
+                j = face_neighbour(coords, level, i, f, depth, periodic, sorted_keys,
+                                   order, cell, p)
+                if j >= 0 and key[j] == key[i]:
+                    out[r, f] = j
+
+
+@jit
+def _union_rows(order, p0, nbr, parent):
+    for r in range(nbr.shape[0]):
+        i = order[p0 + r]
+        for f in range(nbr.shape[1]):
+            j = nbr[r, f]
+            if j < 0:
+                continue
+            a = find_root(parent, i)
+            b = find_root(parent, j)
+            if a != b:
+                if a < b:
+                    parent[b] = a
+                else:
+                    parent[a] = b
+
+
+#: leaves whose neighbours are searched at once (in parallel) before their
+#: union: 2n int32 per leaf of a chunk, 24 MiB in 3D
+UNION_CHUNK = 1 << 20
+
+
+def _union_equal_keys(coords, level, key, depth, periodic, sorted_keys, order, parent):
+    """Union of face-adjacent leaves of equal key: neighbours searched in
+    parallel chunks (:func:`_equal_neighbours`), then joined serially (the
+    union-find is the cheap part)."""
+    L, n = coords.shape
+    for p0 in range(0, L, UNION_CHUNK):
+        nbr = np.empty((min(UNION_CHUNK, L - p0), 2 * n), dtype=np.int32 if L < 2**31
+                       else np.int64)
+        _equal_neighbours(coords, level, key, depth, periodic, sorted_keys, order, p0, nbr)
+        _union_rows(order, p0, nbr, parent)
 
 
 @jit
@@ -278,7 +343,7 @@ def label_components(level, coords, key, depth, periodic, index=None):
     coords = np.ascontiguousarray(coords)
     key = np.ascontiguousarray(key, dtype=np.int64)
     sk, order = sorted_leaf_keys(level, coords, depth) if index is None else index
-    parent = np.arange(level.shape[0], dtype=np.int64)
+    parent = np.arange(level.shape[0], dtype=np.int32 if level.shape[0] < 2**31 else np.int64)
     _union_equal_keys(coords, level, key, depth, np.asarray(periodic, dtype=np.bool_),
                       sk, order, parent)
     comp = np.empty(level.shape[0], dtype=np.int64)

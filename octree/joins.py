@@ -41,7 +41,9 @@ from typing import NamedTuple
 import numpy as np
 
 from certify.adjacency import face_neighbour, label_components, sorted_leaf_keys
-from certify.jit import jit
+from numba import prange
+
+from certify.jit import jit, pjit
 
 #: levels of local refinement below a connector (a horn of S_C and S_P
 #: narrows quadratically towards its tip, so a piece cut off at the leaf size
@@ -111,46 +113,59 @@ def box_test(m):
     return paper_box_test(m.region, m.geom)
 
 
-@jit
-def _neighbour_table(coords, level, rows, depth, periodic, sorted_keys, order):
-    """The leaf across each face of each leaf of ``rows`` (-1: none), (R, 2n)."""
+@pjit
+def _neighbour_table(coords, level, rows, hints, depth, periodic, sorted_keys, order, out):
+    """The leaf across each face of each leaf of ``rows`` (-1: none) into
+    ``out`` (R, 2n).
+
+    ``hints[r]`` is the position of ``rows[r]`` in the Z-order: the search
+    gallops out from it (:func:`certify.adjacency.locate_cell`)."""
     n = coords.shape[1]
-    out = np.full((rows.shape[0], 2 * n), -1, dtype=np.int64)
-    cell = np.empty(n, dtype=np.int64)
-    for r in range(rows.shape[0]):
-        for f in range(2 * n):
-            out[r, f] = face_neighbour(coords, level, rows[r], f, depth, periodic,
-                                       sorted_keys, order, cell)
-    return out
+    R = rows.shape[0]
+    for blk in prange((R + 1023) // 1024):
+        cell = np.empty(n, dtype=np.int64)
+        for r in range(blk * 1024, min(R, (blk + 1) * 1024)):
+            for f in range(2 * n):
+                out[r, f] = face_neighbour(coords, level, rows[r], f, depth, periodic,
+                                           sorted_keys, order, cell, hints[r])
 
 
 @jit
-def _csr(table, slot, symmetric):
-    """The graph of unproved leaves (rows) from their neighbour table, as CSR
-    (indptr, indices). ``symmetric`` adds each edge in both directions: a
-    leaf's table misses its finer neighbours (they find it from their side),
-    which only a map with unproved leaves above its finest level has."""
+def _encode(table, slot):
+    """Table entries in place: the row of an unproved neighbour (>= 0), a proved
+    neighbour ``v`` as ``-(v + 2)``, -1 for none."""
     R, F = table.shape
-    deg = np.zeros(R + 1, dtype=np.int64)
     for r in range(R):
         for f in range(F):
             v = table[r, f]
-            if v >= 0 and slot[v] >= 0:
+            if v >= 0:
+                table[r, f] = slot[v] if slot[v] >= 0 else -(v + 2)
+
+
+@jit
+def _reverse(adj):
+    """CSR (indptr, indices) of the edges between rows in both directions: a
+    leaf's table misses its finer neighbours (they find it from their side),
+    which only a leaf set with unproved leaves above its finest level has."""
+    R, F = adj.shape
+    deg = np.zeros(R + 1, dtype=np.int64)
+    for r in range(R):
+        for f in range(F):
+            s = adj[r, f]
+            if s >= 0:
                 deg[r + 1] += 1
-                if symmetric:
-                    deg[slot[v] + 1] += 1
+                deg[s + 1] += 1
     indptr = np.cumsum(deg)
     fill = indptr[:-1].copy()
     indices = np.empty(indptr[-1], dtype=np.int64)
     for r in range(R):
         for f in range(F):
-            v = table[r, f]
-            if v >= 0 and slot[v] >= 0:
-                indices[fill[r]] = slot[v]
+            s = adj[r, f]
+            if s >= 0:
+                indices[fill[r]] = s
                 fill[r] += 1
-                if symmetric:
-                    indices[fill[slot[v]]] = r
-                    fill[slot[v]] += 1
+                indices[fill[s]] = r
+                fill[s] += 1
     return indptr, indices
 
 
@@ -162,21 +177,41 @@ def _trace(r, parent, mark):
 
 
 @jit
-def _connectors(table, indptr, indices, key, cid, keys, hops):
-    """Connector marks of the unproved leaves (rows of ``table``): for each
-    label key, a breadth-first search through unproved leaves from the
-    components of that key, each leaf claimed by the nearest; where two
-    claims of different components meet within ``hops`` steps in all, the
-    leaves of both shortest paths are connectors (module notes, step 1).
-    Also returns the pairs of ``cid`` that met, as an (M, 2) array."""
-    R, F = table.shape
+def _step(r, s, near, dist, parent, queue, tail, hops, mark, found):
+    """Breadth-first step from row ``r`` to row ``s``; returns the new tail."""
+    if near[s] < 0:
+        if dist[r] < hops:
+            near[s] = near[r]
+            dist[s] = dist[r] + 1
+            parent[s] = r
+            queue[tail] = s
+            tail += 1
+    elif near[s] != near[r] and dist[s] + dist[r] <= hops:
+        _trace(r, parent, mark)
+        _trace(s, parent, mark)
+        found.append((min(near[r], near[s]), max(near[r], near[s])))
+    return tail
+
+
+@jit
+def _connectors(adj, indptr, indices, key, cid, keys, hops):
+    """Connector marks of the unproved leaves (rows of ``adj``, see
+    :func:`_encode`): for each label key, a breadth-first search through
+    unproved leaves from the components of that key, each leaf claimed by the
+    nearest; where two claims of different components meet within ``hops``
+    steps in all, the leaves of both shortest paths are connectors (module
+    notes, step 1). The rows' edges are ``adj``'s, or the CSR (indptr,
+    indices) when it is not empty. Also returns the pairs of ``cid`` that
+    met, as an (M, 2) array."""
+    R, F = adj.shape
+    csr = indptr.shape[0] > 0
     near = np.full(R, -1, dtype=np.int64)
-    dist = np.zeros(R, dtype=np.int64)
-    parent = np.full(R, -1, dtype=np.int64)
+    dist = np.zeros(R, dtype=np.int32)
+    parent = np.full(R, -1, dtype=np.int32)
     mark = np.zeros(R, dtype=np.bool_)
-    queue = np.empty(R, dtype=np.int64)
+    queue = np.empty(R, dtype=np.int32)
     pairs = np.empty((0, 2), dtype=np.int64)
-    found = []
+    found = [(np.int64(0), np.int64(0)) for _ in range(0)]
     for L in keys:
         head = 0
         tail = 0
@@ -184,8 +219,11 @@ def _connectors(table, indptr, indices, key, cid, keys, hops):
             near[r] = -1
             parent[r] = -1
             for f in range(F):
-                v = table[r, f]
-                if v >= 0 and key[v] == L:
+                x = adj[r, f]
+                if x > -2:
+                    continue
+                v = -(x + 2)
+                if key[v] == L:
                     if near[r] < 0:
                         near[r] = cid[v]
                         dist[r] = 1
@@ -197,19 +235,15 @@ def _connectors(table, indptr, indices, key, cid, keys, hops):
         while head < tail:
             r = queue[head]
             head += 1
-            for e in range(indptr[r], indptr[r + 1]):
-                s = indices[e]
-                if near[s] < 0:
-                    if dist[r] < hops:
-                        near[s] = near[r]
-                        dist[s] = dist[r] + 1
-                        parent[s] = r
-                        queue[tail] = s
-                        tail += 1
-                elif near[s] != near[r] and dist[s] + dist[r] <= hops:
-                    _trace(r, parent, mark)
-                    _trace(s, parent, mark)
-                    found.append((min(near[r], near[s]), max(near[r], near[s])))
+            if csr:
+                for e in range(indptr[r], indptr[r + 1]):
+                    tail = _step(r, indices[e], near, dist, parent, queue, tail, hops, mark,
+                                 found)
+            else:
+                for f in range(F):
+                    if adj[r, f] >= 0:
+                        tail = _step(r, adj[r, f], near, dist, parent, queue, tail, hops,
+                                     mark, found)
     if len(found):
         pairs = np.empty((len(found), 2), dtype=np.int64)
         for i in range(len(found)):
@@ -219,22 +253,29 @@ def _connectors(table, indptr, indices, key, cid, keys, hops):
 
 
 def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
-    """(unproved rows, their neighbour table, connector marks, pairs that met)."""
-    rows = np.flatnonzero(key < 0)
-    table = _neighbour_table(coords, level, rows, depth, periodic, *index)
-    slot = np.full(level.shape[0], -1, dtype=np.int64)
+    """(unproved rows, connector marks, pairs that met) of a leaf set."""
+    sorted_keys, order = index
+    hints = np.flatnonzero(key[order] < 0)       # the unproved leaves in Z-order
+    rows = order[hints]
+    small = level.shape[0] < 2**31 - 2           # leaf numbers fit in int32
+    adj = np.empty((rows.size, 2 * coords.shape[1]), dtype=np.int32 if small else np.int64)
+    _neighbour_table(coords, level, rows, hints, depth, periodic, sorted_keys, order, adj)
+    del hints
+    slot = np.full(level.shape[0], -1, dtype=np.int32 if small else np.int64)
     slot[rows] = np.arange(rows.size)
-    indptr, indices = _csr(table, slot, symmetric)
+    _encode(adj, slot)
+    del slot
+    empty = np.zeros(0, dtype=np.int64)
+    indptr, indices = _reverse(adj) if symmetric else (empty, empty)
     keys = np.unique(key[key >= 0])
-    mark, pairs = _connectors(table, indptr, indices, key, cid, keys, hops)
+    mark, pairs = _connectors(adj, indptr, indices, key, cid, keys, hops)
     # a connector's unproved neighbours too: a tube around the paths, since
     # the chain of finer leaves need not follow the coarse path
     tube = mark.copy()
-    for f in range(table.shape[1]):
-        v = table[mark, f]
-        v = v[v >= 0]
-        tube[slot[v][slot[v] >= 0]] = True
-    return rows, table, tube, pairs
+    for f in range(adj.shape[1]):
+        s = adj[mark, f]
+        tube[s[s >= 0]] = True
+    return rows, adj, tube, pairs
 
 
 def reach(depth: int) -> int:
@@ -335,8 +376,8 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         return Joins(group, joins, sorted({tuple(p) for p in met.tolist()}), 0, m.depth)
     # the local leaf set: the rim (proved leaves next to a connector, anchored
     # to their component) and the connectors' children
-    rim = np.unique(table[marks][table[marks] >= 0])
-    rim = rim[key[rim] >= 0]
+    near = table[marks]
+    rim = np.unique(-(near[near <= -2].astype(np.int64) + 2))     # proved neighbours
     anchor_rim = comp[rim].astype(np.int64)
     split = rows[marks]
     lv = m.level[rim].astype(np.int64)
@@ -364,7 +405,6 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         idx = sorted_leaf_keys(lv, co, deepest)
         lc, kl = label_components(lv, co, lk, deepest, periodic, idx)
         # a local component holding rim leaves of two groups joins them
-        cid = np.where(lk >= 0, lc + k, -1)       # fresh ids for pieces without rim
         held = np.flatnonzero(anchor >= 0)
         first = {}
         for leaf in held:
@@ -378,15 +418,19 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
                     joins.append(Join(int(anchor[leaf]), int(first[c]), deepest))
             else:
                 first[c] = int(anchor[leaf])
+        croot = np.full(kl + 1, -1, dtype=np.int64)
         for c, a in first.items():
-            cid[lc == c] = root(a)
-        rows_l, table_l, marks_l, met = _marks(lv, co, lk, cid, deepest, periodic, idx,
+            croot[c] = root(a)
+        cid = np.where(lk >= 0, croot[np.where(lk >= 0, lc, kl)], -1)
+        # a piece of children that holds no rim leaf is passable, as unproved
+        # leaves are: a chain may run through it; it is never split
+        det_key = np.where(cid >= 0, lk, -1)
+        rows_l, table_l, marks_l, met = _marks(lv, co, det_key, cid, deepest, periodic, idx,
                                                reach(deepest), True)
-        todo = marks_l & (lv[rows_l] < top)
+        todo = marks_l & (lv[rows_l] < top) & (lk[rows_l] < 0)
         if not todo.any() or boxes + int(todo.sum()) * 2 ** n > max_boxes:
             unsettled = sorted({(min(root(a), root(b)), max(root(a), root(b)))
-                                for a, b in met.tolist()
-                                if a < k and b < k and root(a) != root(b)})
+                                for a, b in met.tolist() if root(a) != root(b)})
             break
         # the split parents leave the set; their children join it
         keep = np.ones(lv.size, dtype=bool)
