@@ -604,10 +604,12 @@ class PaperProver:
         if self._bridge is not None and len(leaves):
             self._bridged = set(leaves[_bridge_ok(m, leaves, *self._fixed,
                                                   self._bridge)].tolist())
+        # the bounds of the map's leaves, once (a few per component are counted)
+        self._bounds = m.box_bounds()
 
     def count(self, leaf, members=None):
         m, r = self.m, self.m.region
-        lo, hi = m.box_bounds()
+        lo, hi = self._bounds
         flo, fhi = self._fixed
         blo, bhi = flo.copy(), fhi.copy()
         blo[r.axis_index] = lo[leaf]
