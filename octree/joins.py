@@ -47,11 +47,15 @@ from certify.jit import jit, pjit
 
 #: levels of local refinement below a connector (a horn of S_C and S_P
 #: narrows quadratically towards its tip, so a piece cut off at the leaf size
-#: is joined within a few levels; the budget stops a tip that is a true point
-#: of contact)
-JOIN_LEVELS = 8
-#: boxes the local refinement may classify in all
-JOIN_BOXES = 400_000
+#: is joined within a level or two: one on the paper's slice at every depth
+#: from 8 to 18, one on its 3D workspace at depths 8 and 9; the budget stops
+#: a true point of contact, where the connectors converge on the point and no
+#: level joins)
+JOIN_LEVELS = 4
+#: boxes the local refinement may classify at most (:func:`budget`)
+JOIN_BOXES = 200_000
+#: ... and at least
+JOIN_BOXES_MIN = 8192
 #: steps through unproved leaves within which two components of one label
 #: make their leaves connectors (a piece of a horn can lie a few leaves from
 #: the rest of it along the horn)
@@ -293,6 +297,14 @@ def reach(depth: int) -> int:
     return max(8, int(2.0 ** (depth / 2) / 4))
 
 
+def budget(m) -> int:
+    """Boxes the local refinement of a map may classify: half its leaves,
+    within [:data:`JOIN_BOXES_MIN`, :data:`JOIN_BOXES`], so that joining costs
+    at most about half the map (a generic mechanism's box test can cost a
+    millisecond; the paper's slices need under 4,000 boxes at depth 18)."""
+    return int(min(JOIN_BOXES, max(JOIN_BOXES_MIN, m.n_leaves // 2)))
+
+
 def label_keys(m, sampled: bool = False):
     """``keys(boxes, level)``: the key of :func:`octree.regions.region_key` of
     boxes (the label code of each box the fast map's test proves uniform, -1
@@ -425,8 +437,11 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         # a piece of children that holds no rim leaf is passable, as unproved
         # leaves are: a chain may run through it; it is never split
         det_key = np.where(cid >= 0, lk, -1)
+        # the reach in steps of the map's own depth: in units of the domain it
+        # halves with each level, so the connectors close in on a point of
+        # contact instead of spreading along the boundary
         rows_l, table_l, marks_l, met = _marks(lv, co, det_key, cid, deepest, periodic, idx,
-                                               reach(deepest), True)
+                                               hops, True)
         todo = marks_l & (lv[rows_l] < top) & (lk[rows_l] < 0)
         if not todo.any() or boxes + int(todo.sum()) * 2 ** n > max_boxes:
             unsettled = sorted({(min(root(a), root(b)), max(root(a), root(b)))

@@ -212,10 +212,14 @@ def region_report(m, cert, base=None, origin=None) -> list[dict]:
                   "measure": r.measure,
                   "certified_components": 0, "certified_measure": 0.0} for r in regions}
     spanning = []
+    # a certified component inside the fast map's unproved leaves (a piece of
+    # a horn narrower than the map's leaves) lies in no region of the map
+    outside = 0
     for c in certs:
         members = comp == c.id
         rs = np.unique(region_of_leaf[members])
         rs = rs[rs >= 0]
+        outside += rs.size == 0
         if rs.size > 1:
             spanning.append([int(v) for v in rs])
         for rid in rs:
@@ -226,5 +230,6 @@ def region_report(m, cert, base=None, origin=None) -> list[dict]:
     for row in out:
         row["certified_fraction"] = row["certified_measure"] / row["measure"] if row["measure"] else 0.0
     out.append({"certified_components_total": len(certs),
+                "certified_components_outside_regions": int(outside),
                 "regions_joined_by_a_certified_component": spanning})
     return out

@@ -288,7 +288,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
         test on finer boxes (:func:`octree.joins.label_keys`).
     levels, max_boxes : int, optional
         Budget of the local refinement (:data:`octree.joins.JOIN_LEVELS`,
-        :data:`octree.joins.JOIN_BOXES`); ``levels=0`` joins nothing.
+        :func:`octree.joins.budget`); ``levels=0`` joins nothing.
 
     Returns
     -------
@@ -302,7 +302,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
     levels = jn.JOIN_LEVELS if levels is None else levels
     if levels > 0:
         j = jn.prove_joins(m, key, raw, k, child_key, levels=levels,
-                           max_boxes=jn.JOIN_BOXES if max_boxes is None else max_boxes,
+                           max_boxes=jn.budget(m) if max_boxes is None else max_boxes,
                            index=index)
         group, unsettled = j.group, j.unsettled
         info = {"proved": len(j.joins), "boxes": j.boxes, "level": j.level, "pieces": k}

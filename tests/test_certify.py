@@ -197,8 +197,8 @@ def test_refine_certifies_more_and_round_trips(tmp_path):
     assert r.depth == 9 and origin.shape == (r.n_leaves,)
     assert np.isclose(r.measures().sum(), m.measures().sum())
     rep = region_report(r, c, m, origin)
-    assert sum(row["certified_components"] for row in rep[:-1]) >= rep[-1][
-        "certified_components_total"]
+    assert sum(row["certified_components"] for row in rep[:-1]) + rep[-1][
+        "certified_components_outside_regions"] >= rep[-1]["certified_components_total"]
     p = tmp_path / "c.npz"
     r.save(p)
     back = Map.load(p)
