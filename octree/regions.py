@@ -122,20 +122,34 @@ def _component_stats(comp, level, coords, k, depth):
     return count, frac, best, lo, hi
 
 
-def canonical_order(ckey, measure, bblo) -> np.ndarray:
-    """Ids of components: by label code, then decreasing measure, then lowest
-    corner of the bounding box.
+#: measures of one label within this relative difference count as equal in
+#: :func:`canonical_order` (they are then ordered by position)
+SAME_MEASURE = 0.01
 
-    So a region keeps its id across depths as long as regions of one label
-    differ in measure by more than the resolution's change (ties, such as
-    the two mirror images of a symmetric map, whose dyadic measures are
-    exactly equal, go by position). Returns ``rank``: ``rank[c]`` is the id
-    of component ``c``.
+
+def canonical_order(ckey, measure, bblo) -> np.ndarray:
+    """Ids of components: by label code, then decreasing measure, measures
+    within :data:`SAME_MEASURE` of each other ordered by the lowest corner of
+    their bounding boxes.
+
+    So a region keeps its id across depths: a region's measure changes with
+    the depth by about the boundary leaves' measure, which can reorder two
+    regions of nearly equal measure (the two dkp = 4 regions of an aspect of
+    the paper's 3D workspace differ by 0.03 %), while their positions stay
+    apart. Returns ``rank``: ``rank[c]`` is the id of component ``c``.
     """
     k = len(ckey)
-    total = float(np.sum(measure)) or 1.0
-    order = sorted(range(k), key=lambda c: (int(ckey[c]), -round(float(measure[c]) / total, 9),
-                                            tuple(int(v) for v in bblo[c])))
+    order = []
+    for key in sorted(set(int(v) for v in ckey)):
+        group = sorted((c for c in range(k) if int(ckey[c]) == key),
+                       key=lambda c: -float(measure[c]))
+        run = []
+        for c in group + [None]:
+            if run and (c is None or float(measure[c]) < (1 - SAME_MEASURE) * float(measure[run[-1]])):
+                order.extend(sorted(run, key=lambda r: tuple(float(v) for v in bblo[r])))
+                run = []
+            if c is not None:
+                run.append(c)
     rank = np.empty(k, dtype=np.int64)
     rank[np.array(order, dtype=np.int64)] = np.arange(k)
     return rank

@@ -90,10 +90,13 @@ def test_ids_are_canonical(slice_map):
     r = label_regions(slice_map)
     assert [g.id for g in r.regions] == list(range(len(r.regions)))
     for a, b in zip(r.regions, r.regions[1:]):
-        assert a.key < b.key or (a.key == b.key and a.measure >= b.measure * (1 - 1e-9))
-    # the order rule itself: label first, then measure, then position
+        assert a.key < b.key or (a.key == b.key and a.measure >= b.measure * (1 - 0.01))
+    # the order rule itself: label first, then measure, then (for measures
+    # within 1 %) position
     rank = canonical_order([3, 1, 3, 1], [1.0, 2.0, 5.0, 2.0], [[0, 1], [0, 5], [0, 0], [0, 2]])
     assert rank.tolist() == [3, 1, 2, 0]
+    rank = canonical_order([1, 1, 1], [2.0, 1.995, 3.0], [[0, 5], [0, 1], [0, 9]])
+    assert rank.tolist() == [2, 1, 0]
 
 
 def test_an_exhausted_budget_leaves_pieces_unresolved_not_regions(slice_map):
