@@ -143,7 +143,7 @@ def _summary(m, seconds=None, quiet=True) -> dict:
         step("aspects")
         if m.region.space == WORKSPACE:
             wa = w_aspects(m)
-            aspects, aspects_open = wa.regions, wa.unresolved
+            aspects, aspects_open, aspects_joins = wa.regions, wa.unresolved, wa.joins
         else:
             aspects = q_aspects(m, 1).regions + q_aspects(m, -1).regions
             aspects_open = None
@@ -163,6 +163,7 @@ def _summary(m, seconds=None, quiet=True) -> dict:
     out[key] = [r.as_dict() for r in aspects]
     if aspects_open is not None:
         out["w_aspects_unresolved"] = aspects_open
+        out["w_aspects_joins"] = aspects_joins
     return out, regs
 
 
@@ -196,8 +197,10 @@ def _table(summary) -> str:
         lines.append(f"{r['id']:>4} {r['measure']:>10.4g} {r['leaves']:>8}  {lab}")
     j = summary.get("joins")
     if j:
-        lines.append(f"joins: {j['pieces']} pieces of proved leaves, {j['proved']} joins proved "
-                     f"by local refinement ({j['boxes']} boxes, to level {j['level']})")
+        done = (f"{j['proved']} joins proved" if "proved" in j else
+                f"{j['joined_by_samples']} joins with the DKP count read from samples")
+        lines.append(f"joins: {j['pieces']} pieces, {done} by local refinement "
+                     f"({j['boxes']} boxes, to level {j['level']})")
     for u in summary.get("unresolved", []):
         lab = ", ".join(f"{k}={v}" for k, v in u["label"].items())
         lines.append(f"   ? {u['measure']:>10.4g} {u['leaves']:>8}  {lab}  (unresolved: may "

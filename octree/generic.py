@@ -567,6 +567,7 @@ class Pipeline:
             wa = w_aspects(m)
             out["w_aspects"] = [r.as_dict() for r in wa.regions]
             out["w_aspects_unresolved"] = wa.unresolved
+            out["w_aspects_joins"] = wa.joins
         else:
             out["q_aspects"] = []
             seen = np.where(m.seen >= 0, m.seen, 0).astype(np.int64)

@@ -52,8 +52,9 @@ from certify.jit import jit, pjit
 #: a true point of contact, where the connectors converge on the point and no
 #: level joins)
 JOIN_LEVELS = 4
-#: boxes the local refinement may classify at most (:func:`budget`)
-JOIN_BOXES = 200_000
+#: boxes the local refinement may classify at most (:func:`budget`; the 3D
+#: workspace at depth 9 needs 341,344)
+JOIN_BOXES = 1_000_000
 #: ... and at least
 JOIN_BOXES_MIN = 8192
 #: steps through unproved leaves within which two components of one label
@@ -282,6 +283,18 @@ def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
     return rows, adj, tube, pairs
 
 
+def _within(marks, count: int):
+    """The first ``count`` marked rows (rows are in Z-order, so the connectors
+    kept lie together and a pair's connectors tend to be kept or dropped as
+    a whole): what a spent budget still refines."""
+    on = np.flatnonzero(marks)
+    if on.size <= count:
+        return marks
+    out = np.zeros_like(marks)
+    out[on[:count]] = True
+    return out
+
+
 def reach(depth: int) -> int:
     """Steps a connector may span at a depth: ``max(8, 2**(depth/2) / 4)``.
 
@@ -301,7 +314,9 @@ def budget(m) -> int:
     """Boxes the local refinement of a map may classify: half its leaves,
     within [:data:`JOIN_BOXES_MIN`, :data:`JOIN_BOXES`], so that joining costs
     at most about half the map (a generic mechanism's box test can cost a
-    millisecond; the paper's slices need under 4,000 boxes at depth 18)."""
+    millisecond; the paper's slices need under 4,000 boxes at depth 18). When
+    it is spent, the connectors first in Z-order are refined and the rest of
+    the pairs stay unresolved."""
     return int(min(JOIN_BOXES, max(JOIN_BOXES_MIN, m.n_leaves // 2)))
 
 
@@ -384,8 +399,12 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
     joins = []
     if not marks.any():
         return Joins(group, joins, [], 0, m.depth)
-    if int(marks.sum()) * 2 ** n > max_boxes or m.depth >= MAX_DEPTH[n]:
+    if m.depth >= MAX_DEPTH[n] or max_boxes < 2 ** n:
         return Joins(group, joins, sorted({tuple(p) for p in met.tolist()}), 0, m.depth)
+    all_met = met.tolist()
+    cap = max_boxes // 2 ** n
+    last = int(marks.sum()) > cap            # the budget is spent by the first split
+    marks = _within(marks, cap)
     # the local leaf set: the rim (proved leaves next to a connector, anchored
     # to their component) and the connectors' children
     near = table[marks]
@@ -442,11 +461,19 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         # contact instead of spreading along the boundary
         rows_l, table_l, marks_l, met = _marks(lv, co, det_key, cid, deepest, periodic, idx,
                                                hops, True)
+        all_met += met.tolist()
         todo = marks_l & (lv[rows_l] < top) & (lk[rows_l] < 0)
-        if not todo.any() or boxes + int(todo.sum()) * 2 ** n > max_boxes:
+        room = (max_boxes - boxes) // 2 ** n
+        if not todo.any() or room <= 0 or last:
+            # every pair that met at any level or on the map (a pair can drop out
+            # of the search further down, or be left out by the budget) and is
+            # still apart
+            pairs = met.tolist() + all_met
             unsettled = sorted({(min(root(a), root(b)), max(root(a), root(b)))
-                                for a, b in met.tolist() if root(a) != root(b)})
+                                for a, b in pairs if root(a) != root(b)})
             break
+        last = int(todo.sum()) > room
+        todo = _within(todo, room)
         # the split parents leave the set; their children join it
         keep = np.ones(lv.size, dtype=bool)
         keep[rows_l[todo]] = False

@@ -277,7 +277,8 @@ class Regions(NamedTuple):
         classified), ``level`` (its deepest level), ``pieces`` (components of
         proved leaves before the joins) and, for label regions, ``basis``:
         ``"proved"``, or ``"count sampled"`` where the map proves no DKP
-        count (:func:`count_sampled`).
+        count (:func:`count_sampled`; then ``proved`` is named
+        ``joined_by_samples``: the chains' count is read from samples).
     """
 
     component: np.ndarray
@@ -330,14 +331,31 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
     gkey = np.zeros(g, dtype=np.int64)
     gkey[merged[merged >= 0]] = key[merged >= 0]
     pieces, rank = _describe_all(m, merged, g, gkey, describe)
-    # the smaller group of each unsettled pair is unresolved
+    # pieces linked by unsettled pairs: the largest of each linked set stays a
+    # region, every other is unresolved, next to it (a set of several small
+    # pieces must not keep one of them as a region)
     by_id = {int(rank[x]): x for x in range(g)}
     meas = {p.id: p.measure for p in pieces}
-    partner = {}
+    link = list(range(g))
+
+    def top(a):
+        while link[a] != a:
+            link[a] = link[link[a]]
+            a = link[a]
+        return a
     for a, b in unsettled:
-        ia, ib = int(rank[gnum[a]]), int(rank[gnum[b]])
-        small, big = (ia, ib) if (meas[ia], -ia) < (meas[ib], -ib) else (ib, ia)
-        partner.setdefault(small, big)
+        ra, rb = top(int(rank[gnum[a]])), top(int(rank[gnum[b]]))
+        if ra != rb:
+            link[max(ra, rb)] = min(ra, rb)
+    sets = {}
+    for pid in {int(rank[gnum[a]]) for pair in unsettled for a in pair}:
+        sets.setdefault(top(pid), []).append(pid)
+    partner = {}
+    for members in sets.values():
+        big = max(members, key=lambda i: (meas[i], -i))
+        for pid in members:
+            if pid != big:
+                partner[pid] = big
     keep = [p for p in pieces if p.id not in partner]
     # final ids: canonical among the regions kept
     new = canonical_order([p.key for p in keep], [p.measure for p in keep],
@@ -351,8 +369,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
     for pid in sorted(partner, key=lambda i: -meas[i]):
         row = pieces[pid].as_dict()
         del row["id"]
-        nxt = int(final[by_id[partner[pid]]])
-        row["next_to"] = nxt if nxt >= 0 else None
+        row["next_to"] = int(final[by_id[partner[pid]]])
         unresolved.append(row)
     for p, rid in zip(keep, new):
         p.id = int(rid)
@@ -388,6 +405,9 @@ def label_regions(m: Map, **budget) -> Regions:
     out = joined(m, region_key(m.label, m.proven, m.seen, sampled), lambda c: describe(sp, c),
                  label_keys(m, sampled), **budget)
     out.joins["basis"] = "count sampled" if sampled else "proved"
+    if sampled:
+        # the chains carry a sampled count: joins, not proved ones
+        out.joins["joined_by_samples"] = out.joins.pop("proved")
     return out
 
 

@@ -130,3 +130,16 @@ def test_w_aspects_are_joined_too():
 def test_reach_grows_with_the_depth_but_shrinks_in_units_of_the_domain():
     assert reach(10) >= 8 and reach(18) > reach(14) > reach(10)
     assert reach(18) / 2 ** 18 < reach(14) / 2 ** 14
+
+
+def test_a_set_of_unsettled_pieces_keeps_only_its_largest_as_a_region():
+    # at depth 12 several small pieces sit next to each other near a cusp
+    # projection; starved of boxes, none of them may stay a region beside the
+    # large one (each unsettled pair used to move only its smaller side out)
+    m = build_map("workspace", "y=0.5", depth=12)
+    full = label_regions(m)
+    starved = label_regions(m, max_boxes=1)
+    assert [g.key for g in starved.regions] == [g.key for g in full.regions]
+    ids = {g.id: g for g in starved.regions}
+    for u in starved.unresolved:
+        assert ids[u["next_to"]].label == u["label"]
