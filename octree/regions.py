@@ -326,7 +326,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
         info = {"proved": 0, "boxes": 0, "level": m.depth, "pieces": k}
     # one number per group, the groups renumbered 0..g-1
     roots, gnum = np.unique(group, return_inverse=True)
-    merged = np.where(raw >= 0, gnum[np.maximum(raw, 0)], -1)
+    merged = np.where(raw >= 0, gnum[np.maximum(raw, 0)], -1) if k else raw.copy()
     g = roots.size
     gkey = np.zeros(g, dtype=np.int64)
     gkey[merged[merged >= 0]] = key[merged >= 0]
@@ -373,7 +373,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
         unresolved.append(row)
     for p, rid in zip(keep, new):
         p.id = int(rid)
-    comp = np.where(merged >= 0, final[np.maximum(merged, 0)], -1)
+    comp = np.where(merged >= 0, final[np.maximum(merged, 0)], -1) if g else merged
     return Regions(comp, regions, unresolved, info)
 
 

@@ -143,3 +143,11 @@ def test_a_set_of_unsettled_pieces_keeps_only_its_largest_as_a_region():
     ids = {g.id: g for g in starved.regions}
     for u in starved.unresolved:
         assert ids[u["next_to"]].label == u["label"]
+
+
+def test_a_map_without_any_proved_leaf_has_no_region():
+    m = build_map("workspace", "y=0.5", depth=2, min_depth=2)
+    m.label[:] = -1                       # as if nothing were proved
+    m.proven[:] = 0
+    for r in (label_regions(m), w_aspects(m)):
+        assert r.regions == [] and r.unresolved == [] and (r.component == -1).all()
