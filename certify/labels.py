@@ -85,15 +85,41 @@ def decode(space: int, code) -> dict:
             "dkp": (code >> 2) & 7, "dkp_pos": (code >> 5) & 7, "dkp_neg": (code >> 8) & 7}
 
 
+#: (bit shift, mask) of each count field of a code, per space
+_COUNTS = ({"dkp": (2, 7), "dkp_in_aspect": (5, 7)},
+           {"dkp": (2, 7), "dkp_pos": (5, 7), "dkp_neg": (8, 7)})
+
+
+def field(space: int, codes, name: str) -> np.ndarray:
+    """One field of codes (:func:`fields`), in the codes' own integer type:
+    a leaf's ``seen`` codes (int16, one per sample) decode without an int64
+    copy of each (9 samples a leaf in 3D make that 72 bytes per leaf and field).
+
+    Examples
+    --------
+    >>> field(1, np.array([0b100101], dtype=np.int16), "dkp_pos").tolist()
+    [1]
+    """
+    c = np.asarray(codes)
+    if not np.issubdtype(c.dtype, np.integer):
+        c = c.astype(np.int64)
+    one = c.dtype.type(1)
+    if space == WORKSPACE and name == "reachable":
+        return (c & 1).astype(bool)
+    if space == WORKSPACE and name == "sp_sign":
+        return np.where(c & 2, one, -one) * (c & 1)
+    if space != WORKSPACE and name in ("s2", "s3"):
+        return np.where(c & (1 if name == "s2" else 2), one, -one)
+    shift, mask = _COUNTS[space][name]
+    return (c >> shift) & mask
+
+
 def fields(space: int, codes) -> dict:
     """Vectorised :func:`decode`: a dict of arrays, one per field."""
     c = np.asarray(codes, dtype=np.int64)
-    if space == WORKSPACE:
-        reach = (c & 1).astype(bool)
-        return {"reachable": reach, "sp_sign": np.where(c & 2, 1, -1) * reach,
-                "dkp": (c >> 2) & 7, "dkp_in_aspect": (c >> 5) & 7}
-    return {"s2": np.where(c & 1, 1, -1), "s3": np.where(c & 2, 1, -1),
-            "dkp": (c >> 2) & 7, "dkp_pos": (c >> 5) & 7, "dkp_neg": (c >> 8) & 7}
+    names = (("reachable", "sp_sign", "dkp", "dkp_in_aspect") if space == WORKSPACE
+             else ("s2", "s3", "dkp", "dkp_pos", "dkp_neg"))
+    return {n: field(space, c, n) for n in names}
 
 
 @jit

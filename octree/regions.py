@@ -24,7 +24,7 @@ import numpy as np
 from certify.adjacency import label_components, morton_keys, sorted_leaf_keys
 from certify.boxes import JOINT, WORKSPACE
 from certify.jit import jit
-from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, fields
+from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, field, fields
 
 from .labels import mode_index
 from .maps import Map
@@ -452,10 +452,13 @@ def q_aspects(m: Map, sign: int) -> Components:
     """
     if m.region.space != JOINT:
         raise ValueError("Q-aspects are regions of the joint space")
-    f = fields(JOINT, np.where(m.seen >= 0, m.seen, 0))
-    cnt = f["dkp_pos"] if sign > 0 else f["dkp_neg"]
-    has = np.where(m.seen >= 0, cnt > 0, True).all(axis=1) & (m.seen[:, 0] >= 0)
-    mode = mode_index(f["s2"][:, 0], f["s3"][:, 0])
+    # fields in the int16 of ``seen``: an int64 decoding of every sample made
+    # this the peak of region building on 3D joint maps (450 bytes per leaf)
+    valid = m.seen >= 0
+    cnt = field(JOINT, m.seen, "dkp_pos" if sign > 0 else "dkp_neg")
+    has = np.where(valid, cnt > 0, True).all(axis=1) & valid[:, 0]
+    del cnt
+    mode = mode_index(field(JOINT, m.seen[:, 0], "s2"), field(JOINT, m.seen[:, 0], "s3"))
     ok = ((m.proven & J_MODE) > 0) & has
     key = np.where(ok, mode, -1)
 
