@@ -7,7 +7,7 @@ into a Numba kernel that encloses every polynomial of the bank over a block of
 boxes. The interpreter (:func:`certify.intervals.power_table` and
 :func:`certify.intervals.poly_enclose_table`, a loop over a monomial list with
 a branch per operation) stays the reference; ``tests/test_codegen.py``
-compares the two. Issue 13, item 1; the idea is that of IGen (Rivera,
+compares the two. The idea is that of IGen (Rivera,
 Franchetti and Pueschel, CGO 2021): interval code generated per expression,
 straight-line, is several times faster than an interval library.
 
@@ -122,7 +122,6 @@ import itertools
 import math
 import os
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -134,6 +133,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from . import intervals as ia
+from .files import replaced
 from .jit import JIT_OPTIONS
 
 #: bump when the generated code changes meaning (the source hash changes anyway)
@@ -850,21 +850,8 @@ def bank_key(bank, domain=None, rigorous=True) -> str:
 
 
 def _write_atomic(path, text):
-    folder = os.path.dirname(path)
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".py")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        # mkstemp makes the file private (0600); give it the user's usual mode
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with replaced(path, ".py", binary=False) as fh:
+        fh.write(text)
 
 
 @dataclass

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from certify.errors import InputError
+from certify.files import replaced
 from certify.geometry import Geometry
 from certify.labels import decode
 
@@ -191,25 +191,12 @@ class Map:
         renamed over ``path``, so an interrupted run never leaves a
         half-written map.
         """
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(prefix=".udom-", suffix=".npz", dir=folder)
-        try:
-            arrays = dict(level=self.level, coords=self.coords, label=self.label,
-                          proven=self.proven, seen=self.seen)
-            if self.status is not None:
-                arrays["status"] = self.status
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, meta=np.array(json.dumps(self.meta())), **arrays)
-            # mkstemp makes the file private (0600); give it the user's usual mode
-            mask = os.umask(0)
-            os.umask(mask)
-            os.chmod(tmp, 0o666 & ~mask)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        arrays = dict(level=self.level, coords=self.coords, label=self.label,
+                      proven=self.proven, seen=self.seen)
+        if self.status is not None:
+            arrays["status"] = self.status
+        with replaced(path, ".npz") as fh:
+            np.savez_compressed(fh, meta=np.array(json.dumps(self.meta())), **arrays)
 
     @classmethod
     def load(cls, path, resolve=None) -> "Map":
