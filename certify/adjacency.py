@@ -25,63 +25,25 @@ from .jit import jit, pjit
 
 @jit
 def morton_keys(cells, depth):
-    """Z-order key of finest-grid cells (n <= 3 coordinates of ``depth`` bits)."""
+    """Z-order key of finest-grid cells (n <= 3 coordinates of ``depth`` bits,
+    :func:`_morton`)."""
     n = cells.shape[1]
     out = np.zeros(cells.shape[0], dtype=np.uint64)
     for i in range(cells.shape[0]):
-        key = np.uint64(0)
-        for bit in range(depth - 1, -1, -1):
-            for d in range(n):
-                key = (key << np.uint64(1)) | np.uint64((cells[i, d] >> bit) & 1)
-        out[i] = key
+        out[i] = _morton(cells[i], n, depth)
     return out
 
 
-@pjit
-def _face_cells(fine_lo, size, depth, periodic, cells, valid):
-    """The first finest cell across each of the 2n faces of each leaf."""
-    L, n = fine_lo.shape
-    top = np.int64(1) << depth
-    for i in prange(L):
-        for f in range(2 * n):
-            axis = f // 2
-            row = i * 2 * n + f
-            for d in range(n):
-                cells[row, d] = fine_lo[i, d]
-            if f % 2 == 0:
-                v = fine_lo[i, axis] - 1
-            else:
-                v = fine_lo[i, axis] + size[i]
-            ok = True
-            if v < 0 or v >= top:
-                if periodic[axis]:
-                    v = v % top
-                else:
-                    ok = False
-                    v = 0
-            cells[row, axis] = v
-            valid[row] = ok
-
-
 def leaf_graph(m):
-    """Face-adjacency pairs (i, j) of a map's leaves (each pair at least once)."""
-    n = m.region.ndim
-    depth = m.depth
-    shift = (depth - m.level.astype(np.int64))
-    fine_lo = m.coords << shift[:, None]
-    size = np.int64(1) << shift
-    keys = morton_keys(fine_lo, depth)
-    order = np.argsort(keys, kind="stable")
-    sorted_keys = keys[order]
-    cells = np.empty((m.n_leaves * 2 * n, n), dtype=np.int64)
-    valid = np.empty(m.n_leaves * 2 * n, dtype=np.bool_)
-    _face_cells(fine_lo, size, depth, np.array(m.region.periodic, dtype=np.bool_),
-                cells, valid)
-    ck = morton_keys(cells, depth)
-    pos = np.searchsorted(sorted_keys, ck, side="right") - 1
-    src = np.repeat(np.arange(m.n_leaves), 2 * n)
-    nb = order[pos]
-    keep = valid & (nb != src)
+    """Face-adjacency pairs (i, j) of a map's leaves (each pair at least once):
+    the neighbour across each face of each leaf (:func:`face_neighbour`)."""
+    sk, order = sorted_leaf_keys(m.level, m.coords, m.depth)
+    nbr = np.empty((m.n_leaves, 2 * m.region.ndim), dtype=np.int64)
+    _equal_neighbours(m.coords, m.level, np.zeros(m.n_leaves, dtype=np.int64), m.depth,
+                      np.asarray(m.region.periodic, dtype=np.bool_), sk, order, 0, nbr)
+    src = np.repeat(order, nbr.shape[1])
+    nb = nbr.ravel()
+    keep = nb >= 0
     return src[keep], nb[keep]
 
 

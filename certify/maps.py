@@ -51,6 +51,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import flint
 import numpy as np
@@ -147,8 +148,7 @@ def jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, fro
                  fowner, fdlo, fdhi, fbudget, fs):
     """The RPR-2PRR's joint box test, of the fast map and of the certifier alike.
 
-    :func:`certify.boxes.jt_signs`, then two decisions it leaves open (issue 12,
-    item 3):
+    :func:`certify.boxes.jt_signs`, then two decisions it leaves open:
 
     * the sign of ``sin alpha3`` on a box with a face on ``alpha3 = 0``, from
       the box minus that face (:func:`sin_open_sign`);
@@ -380,9 +380,6 @@ def _kernel_args(m, levels=None, coords=None, widen=False, bank=None, fixed=None
             bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax)
 
 
-_FIBRE_KERNELS: dict = {}
-
-
 def fibre_kernels(geom, budget: int = JOINT_FIBRE_BUDGET):
     """The fibre test's kernels for a geometry: the arguments ``fbk, fints, froles,
     fowner, fdlo, fdhi, fbudget`` of :func:`jt_box_signs`, as a tuple.
@@ -393,21 +390,23 @@ def fibre_kernels(geom, budget: int = JOINT_FIBRE_BUDGET):
     ``(pi_f, pi]``). Cached per geometry. ``budget=0``: the box test without
     the fibre test.
     """
-    key = tuple(geom.as_fractions())
-    if key not in _FIBRE_KERNELS:
-        from .derive import derive
-        from .geometry import NAMES
-        from .mechanism import load
-        mech = load("rpr2prr").with_params({n: str(v) for n, v in zip(NAMES, key)})
-        k = fb.pack(derive(mech))
-        lo, hi = k.lo.copy(), k.hi.copy()
-        for j, v in enumerate(mech.variables):
-            if v.is_angle:
-                lo[j], hi[j] = ia.round_down(-math.pi), ia.round_up(math.pi)
-        b = k.bank
-        _FIBRE_KERNELS[key] = ((b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints,
-                               k.roles, k.owner, lo, hi)
-    return _FIBRE_KERNELS[key] + (np.int64(budget),)
+    return _fibre_kernels(tuple(geom.as_fractions())) + (np.int64(budget),)
+
+
+@lru_cache(maxsize=32)
+def _fibre_kernels(key):
+    from .derive import derive
+    from .geometry import NAMES
+    from .mechanism import load
+    mech = load("rpr2prr").with_params({n: str(v) for n, v in zip(NAMES, key)})
+    k = fb.pack(derive(mech))
+    lo, hi = k.lo.copy(), k.hi.copy()
+    for j, v in enumerate(mech.variables):
+        if v.is_angle:
+            lo[j], hi[j] = ia.round_down(-math.pi), ia.round_up(math.pi)
+    b = k.bank
+    return ((b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints, k.roles, k.owner,
+            lo, hi)
 
 
 def leaf_signs(m, levels=None, coords=None, widen=False, *, bank=None,
@@ -581,6 +580,7 @@ class PaperProver:
         self.m = m
         self.space = m.region.space
         self.notes = []
+        self.seam = None     # set by certify_map; this prover's counts do not read it
 
     def signs(self, levels=None, coords=None, widen=False):
         return leaf_signs(self.m, levels, coords, widen)
@@ -741,8 +741,7 @@ def certify_map(m, graph=None, signs=None, prover=None) -> Certificate:
     if edge.any():
         wide[edge] = prover.signs(m.level[edge], m.coords[edge], widen=True)
     same_wide = (wide == signs).all(axis=1)
-    if hasattr(prover, "seam"):
-        prover.seam = (edge, wide)      # counts carried across the cut need them
+    prover.seam = (edge, wide)      # counts carried across the cut may need them
     cut = _cut_mask(graph, lo_end, hi_end)
     ok = prover.count_ok(signs)
     okw = prover.count_ok(wide)
