@@ -1,4 +1,4 @@
-"""Box rates of the bank kernels (issue 13, item 1): interpreted, compiled, naive.
+"""Box rates of the bank kernels: interpreted, compiled, naive.
 
 Run: ``python benchmarks/bench_kernels.py [--boxes N] [--repeat R] [--out DIR]``.
 Writes ``kernels.md`` and ``kernels.json`` to ``--out`` (``benchmarks/results``)
@@ -207,10 +207,10 @@ def markdown(res) -> str:
     out += ["", "Forms: `power` is the interpreter's order (monomials of tight powers); "
             "`horner(i,j,..)` a sparse Horner scheme in the variables of those indices, "
             "the power form below. Widths below 1 are tighter than the interpreter."]
-    # the aims of issue 13 that this benchmark measures, read off the numbers above
+    # the project's speed aims that this benchmark measures, read off the numbers above
     within = [r["bank"] for r in res["banks"] if r["naive_vs_compiled"] <= 3.0]
     cold = [r for r in res["banks"] if r["compile"]["cold"]["rigorous_s"] < 10.0]
-    out += ["", "### Aims of issue 13 measured here", "",
+    out += ["", "### Speed aims measured here", "",
             f"- rigorous within 3 times the naive kernel's box rate: met for "
             f"{len(within)} of {len(res['banks'])} banks ({', '.join(within) or 'none'}).",
             f"- cold compile under 10 s per bank: {len(cold)} of {len(res['banks'])} banks, "

@@ -1,4 +1,4 @@
-"""Region building at scale: time and peak memory per leaf (issue 12, item 5).
+"""Region building at scale: time and peak memory per leaf.
 
 For each map (the 3D workspace and joint space at depths 8 and 9 by default),
 one fresh process builds the map, saves it, and times ``udom map``'s regions

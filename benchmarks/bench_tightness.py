@@ -11,7 +11,7 @@ level and the growth factor per halving of the box width, for
 * ``ours``: natural intersected with the mean-value form (certify.boxes).
 
 A curve allows a factor 2 per halving; clouds of undecided boxes around the
-cusps of S_C = 0 push the natural extension above it (issue 3, item 3).
+cusps of S_C = 0 push the natural extension above it.
 """
 import argparse
 from dataclasses import replace

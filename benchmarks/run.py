@@ -1,4 +1,4 @@
-"""The benchmark suite (issue 6): maps, certificates, analyses and their baselines.
+"""The benchmark suite: maps, certificates, analyses and their baselines.
 
 Run: ``python benchmarks/run.py [--quick] [--out benchmarks/results]``.
 Writes ``results.md`` (tables) and ``results.json`` (every number) to ``--out``,

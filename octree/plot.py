@@ -233,7 +233,7 @@ def leaf_meanings(m: Map, describe=None) -> list:
     certified map (``m.status`` set) its status's where it is not certified
     (:data:`STATUS_MEANINGS`): a boundary proved to straddle is mid grey, an
     undecided leaf black, so that what is proved and what is not differ in
-    the picture (issue 12)."""
+    the picture."""
     mean = _meanings(m, describe)
     keys = [mean[int(c)][0] for c in m.label]
     if m.status is not None:

@@ -1,4 +1,4 @@
-"""``udom atlas`` and :mod:`octree.atlas` (issue 14): the grid, the rows against the
+"""``udom atlas`` and :mod:`octree.atlas`: the grid, the rows against the
 cusp searches called directly, resume, a worker killed mid-run, a failing design.
 
 Tiny grids at small depths; the clusters are local (2 single-threaded workers).

@@ -1,4 +1,4 @@
-"""The map certificate (issue 3, item 4): proofs checked against exact values.
+"""The map certificate: proofs checked against exact values.
 
 Every proved sign is compared with the exact value of the polynomial at a
 rational point of the box (python-flint, no floats); every proved DKP count

@@ -1,4 +1,4 @@
-"""The udom command line (issue 2, item 8)."""
+"""The udom command line."""
 import json
 import subprocess
 import sys

@@ -1,4 +1,4 @@
-"""Cusp points of the joint slice (issue 3, item 5), checked independently."""
+"""Cusp points of the joint slice, checked independently."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Uniqueness domains, trajectories and loop lifts (issue 4), checked by brute force."""
+"""Uniqueness domains, trajectories and loop lifts, checked by brute force."""
 import numpy as np
 import pytest
 

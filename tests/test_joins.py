@@ -1,5 +1,5 @@
 """Resolution-stable regions: components without an edge list, proved joins,
-canonical ids, unresolved pieces (issue 12)."""
+canonical ids, unresolved pieces."""
 import numpy as np
 import pytest
 from scipy.sparse import coo_matrix

@@ -1,4 +1,4 @@
-"""Subdivision, regions and files of the map engine (issue 2)."""
+"""Subdivision, regions and files of the map engine."""
 from dataclasses import replace
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Kinematic model: IK, DKP, det A, det B against references (issue 2)."""
+"""Kinematic model: IK, DKP, det A, det B against references."""
 import numpy as np
 import pytest
 

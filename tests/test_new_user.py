@@ -1,4 +1,4 @@
-"""What a new user trips on (issue 15): refused inputs, output paths checked before
+"""What a new user trips on: refused inputs, output paths checked before
 any computation, help, version, progress, named results."""
 import argparse
 import io

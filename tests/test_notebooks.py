@@ -1,4 +1,4 @@
-"""Every notebook runs from a clean kernel at a small depth (issue 5); a failing cell fails.
+"""Every notebook runs from a clean kernel at a small depth; a failing cell fails.
 
 The depth is the notebooks' one parameter, ``UDOM_NOTEBOOK_DEPTH``; their
 figures go to a temporary folder. The committed notebooks carry no outputs.

@@ -1,4 +1,4 @@
-"""verify-paper (issue 3, item 3): exact checks, and proof that they can fail."""
+"""verify-paper: exact checks, and proof that they can fail."""
 import flint
 import pytest
 

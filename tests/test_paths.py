@@ -1,4 +1,4 @@
-"""Path certificate (issue 3, item 6) against float evaluations and planted cases."""
+"""Path certificate against float evaluations and planted cases."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""The DKP count decided on the fibre where the sign of eq. (11) is not (issue 12, item 3).
+"""The DKP count decided on the fibre where the sign of eq. (11) is not.
 
 The slice ``alpha2 = 0`` (y = 0) of the paper's geometry (l2 = l3 = 3, a = b = 1) holds
 a curve on which eq. (11) vanishes without the DKP count changing on part of it:
@@ -169,7 +169,7 @@ def test_a_face_on_alpha3_0_is_decided_from_the_open_box(slice0):
 
 
 def test_a_certified_map_draws_undecided_apart_from_straddle(slice0):
-    """Issue 12: an undecided leaf is not drawn as a proved boundary; the legend
+    """An undecided leaf is not drawn as a proved boundary; the legend
     names both."""
     from octree.plot import SCHEME, draw_map, figure
     m, cert = slice0
