@@ -203,11 +203,41 @@ def _rdnp(typingctx, x):
 #   ("c", lo, hi)       a constant enclosure
 #   ("m", a, b)         a * b
 #   ("s", a, b)         a + b
-def _terms(bank, k):
-    """Polynomial ``k`` of a bank as a list of (exponent tuple, clo, chi, coef)."""
+def _terms(bank, k, runtime=False):
+    """Polynomial ``k`` of a bank as a list of (exponent tuple, clo, chi, coef).
+
+    ``runtime``: each coefficient is a representative of its sign class
+    (:func:`sign_class`) and the tuple ends with the term's row in the bank,
+    the index of its enclosure in the kernel's coefficient array.
+    """
     a, b = int(bank.offsets[k]), int(bank.offsets[k + 1])
+    if runtime:
+        return [(tuple(int(e) for e in bank.exps[i]),
+                 *_REPRESENTATIVE[sign_class(bank.clo[i], bank.chi[i])], 0.0, i)
+                for i in range(a, b)]
     return [(tuple(int(e) for e in bank.exps[i]), float(bank.clo[i]), float(bank.chi[i]),
              float(bank.coef[i])) for i in range(a, b)]
+
+
+def sign_class(lo, hi) -> int:
+    """What a runtime-coefficient kernel assumes of a coefficient enclosure [lo, hi]:
+    0 a single float >= 0, 1 a single float < 0, 2 lo >= 0, 3 hi <= 0, 4 either
+    sign. The emitted products branch on these (the constant's sign known at
+    generation), so a kernel serves exactly the banks of its classes."""
+    lo, hi = float(lo), float(hi)
+    if lo == hi:
+        return 0 if lo >= 0.0 else 1
+    if lo >= 0.0:
+        return 2
+    if hi <= 0.0:
+        return 3
+    return 4
+
+
+# a coefficient of each class, for the emitter's sign decisions (_scale, _nonneg):
+# cl == ch, cl >= 0, ch <= 0 decide as they would on any member of the class
+_REPRESENTATIVE = {0: (1.0, 1.0), 1: (-1.0, -1.0), 2: (1.0, 2.0), 3: (-2.0, -1.0),
+                   4: (-1.0, 1.0)}
 
 
 def _power(j, e):
@@ -232,9 +262,11 @@ def _sum(nodes):
 def power_form(terms):
     """The natural extension in the monomial basis (the interpreter's order)."""
     nodes = []
-    for exp, lo, hi, _ in terms:
+    for t in terms:
+        exp, lo, hi = t[:3]
         mono = _monomial(exp)
-        c = ("c", lo, hi)
+        # a runtime coefficient carries its index: equal classes are not one node
+        c = ("c", lo, hi) + tuple(t[4:])
         nodes.append(c if mono is None else ("m", c, mono))
     return _sum(nodes) if nodes else ("c", 0.0, 0.0)
 
@@ -250,9 +282,10 @@ def horner(terms, order, depth):
         return power_form(terms)
     v = order[0]
     groups: dict = {}
-    for exp, lo, hi, c in terms:
+    for t in terms:
+        exp = t[0]
         rest = exp[:v] + (0,) + exp[v + 1:]
-        groups.setdefault(exp[v], []).append((rest, lo, hi, c))
+        groups.setdefault(exp[v], []).append((rest,) + tuple(t[1:]))
     if len(groups) == 1 and 0 in groups:
         return horner(terms, order[1:], depth)        # v absent: next variable
     es = sorted(groups)
@@ -434,6 +467,7 @@ class _Emitter:
         self.consts: dict = {}
         self.chain: dict = {}
         self.sign: dict = {}
+        self.runtime: set = set()
         self.n = 0
 
     def _new(self):
@@ -478,6 +512,14 @@ class _Emitter:
     def _max(self, xs):
         return xs[0] if len(xs) == 1 else self._let(f"max({', '.join(xs)})")
 
+    def _const_names(self, node):
+        """Names of a constant node's ends: baked floats, or for a runtime
+        coefficient (a node with its bank row) the locals read from ``cf``."""
+        if len(node) == 4:
+            self.runtime.add(node[3])
+            return f"cl{node[3]}", f"ch{node[3]}"
+        return self.const(node[1]), self.const(node[2])
+
     def const(self, v):
         if v not in self.consts:
             self.consts[v] = f"_K{len(self.consts)}"
@@ -509,7 +551,7 @@ class _Emitter:
         if kind == "v":
             r = (f"l{node[1]}", f"h{node[1]}")
         elif kind == "c":
-            r = (self.const(node[1]), self.const(node[2]))
+            r = self._const_names(node)
         elif kind == "p":
             j, e = node[1], node[2]
             ld, lu, hd, hu = self._chains(j, e)
@@ -541,7 +583,7 @@ class _Emitter:
         if b[0] == "c":
             a, b = b, a
         if a[0] == "c":
-            return self._scale(a[1], a[2], b, node)
+            return self._scale(a, b, node)
         (al, ah), (bl, bh) = self.emit(a), self.emit(b)
         pa, pb = _nonneg(a, self.sign), _nonneg(b, self.sign)
         if pa and pb:
@@ -556,10 +598,11 @@ class _Emitter:
         p = [self._let(f"{x} * {y}") for x in (al, ah) for y in (bl, bh)]
         return self._dn(self._min(p)), self._up(self._max(p))
 
-    def _scale(self, cl, ch, b, node):
+    def _scale(self, a, b, node):
         """[cl, ch] * b with the constant's sign known here."""
+        cl, ch = a[1], a[2]
         bl, bh = self.emit(b)
-        kl, kh = self.const(cl), self.const(ch)
+        kl, kh = self._const_names(a)
         pb = _nonneg(b, self.sign)
         if cl == ch:
             if cl >= 0.0:
@@ -770,6 +813,191 @@ def generate_source(bank, domain=None, rigorous=True, *, key=""):
         src.append(f"    ol[{k}] = {lo}")
         src.append(f"    oh[{k}] = {hi}")
     return "\n".join(src) + "\n", forms
+
+
+def generate_runtime_source(bank, *, key=""):
+    """The module of a runtime-coefficient kernel (see :func:`compile_runtime`).
+
+    Power form only: the choice of :func:`choose_form` would depend on the
+    coefficients of whichever bank generated the kernel first, and so would
+    the maps; the power form is the interpreter's order, whatever the bank.
+    """
+    nv = len(bank.names)
+    npoly = len(bank.offsets) - 1
+    nt = int(bank.offsets[-1])
+    em = _Emitter(nv, True)
+    outs = [em.emit(power_form(_terms(bank, k, runtime=True)) if int(bank.offsets[k + 1])
+                    > int(bank.offsets[k]) else ("c", 0.0, 0.0)) for k in range(npoly)]
+    rows = lambda a: ", ".join(f"{int(v)}" for v in a)      # noqa: E731
+    guard = " and ".join(f"abs(l{j}) <= m and abs(h{j}) <= m and l{j} <= h{j}"
+                         for j in range(nv))
+    src = [
+        f'"""Generated by certify.codegen (version {GENERATOR_VERSION}); key {key}.',
+        "",
+        f"Runtime-coefficient kernel: bank variables {bank.names}, {npoly} polynomials,",
+        f"{nt} terms, power form, rigorous (outward rounded). The coefficients'",
+        "enclosures come at run time (cf = [clo, chi, M]); their sign classes are",
+        "fixed here (certify.codegen.sign_class).",
+        "Do not edit: regenerated from the bank when the generator changes.",
+        '"""',
+        "import numba",
+        "import numpy as np",
+        "from numba import types as _t",
+        "",
+        "from certify import intervals as _ia",
+        "from certify.codegen import _rdn, _rdnp, _rup",
+        "from certify.jit import JIT_OPTIONS as _OPTIONS",
+        "",
+        f"NV = {nv}",
+        f"NPOLY = {npoly}",
+        f"NT = {nt}",
+        f"_EXPS = np.array([{rows(bank.exps.ravel())}], dtype=np.int64).reshape({bank.exps.shape[0]}, {nv})",
+        f"_OFFS = np.array([{rows(bank.offsets)}], dtype=np.int64)",
+        f"_DMAX = {max(int(bank.dmax), 1)}",
+        "_A = _t.float64[::1]",
+        "#: the signature of every runtime kernel: (vl, vh, cf, ol, oh)",
+        "SIGNATURE = _t.void(_A, _A, _A, _A, _A)",
+        "",
+        "",
+        "def _box(vl, vh, cf, ol, oh):",
+        '    """Enclosures ol[k], oh[k] of every polynomial over [vl, vh]."""',
+        "    m = cf[2 * NT]",
+    ]
+    for j in range(nv):
+        src.append(f"    l{j} = vl[{j}]")
+        src.append(f"    h{j} = vh[{j}]")
+    src += [
+        f"    if not ({guard}):",
+        "        # outside the fast path's preconditions: the interpreter",
+        "        vlo = vl.copy()",
+        "        vhi = vh.copy()",
+        "        plo = np.empty((NV, _DMAX + 1))",
+        "        phi = np.empty((NV, _DMAX + 1))",
+        "        _ia.power_table(vlo, vhi, _DMAX, plo, phi)",
+        "        clo = cf[:NT].copy()",
+        "        chi = cf[NT:2 * NT].copy()",
+        "        for k in range(NPOLY):",
+        "            r = _ia.poly_enclose_table(_EXPS, clo, chi, _OFFS[k], _OFFS[k + 1], plo, phi)",
+        "            ol[k] = r[0]",
+        "            oh[k] = r[1]",
+        "        return",
+    ]
+    for i in sorted(em.runtime):
+        src.append(f"    cl{i} = cf[{i}]")
+        src.append(f"    ch{i} = cf[{nt + i}]")
+    src += ["    " + ln for ln in em.lines]
+    for k, (lo, hi) in enumerate(outs):
+        src.append(f"    ol[{k}] = {lo}")
+        src.append(f"    oh[{k}] = {hi}")
+    src += [
+        "",
+        "",
+        "#: the kernel as a Numba function (compiled on first use from Python)",
+        "enclose_box = numba.njit(**_OPTIONS)(_box)",
+        "#: the same as a C callback: its Numba type is a first-class function type,",
+        "#: so a kernel taking it is compiled (and cached) once for every bank",
+        "kernel = numba.cfunc(SIGNATURE, cache=True, error_model=_OPTIONS['error_model'])(_box)",
+    ]
+    return "\n".join(src) + "\n"
+
+
+def runtime_key(bank) -> str:
+    """SHA-256 (hex, 24 digits) of what a runtime kernel depends on: names,
+    exponents, offsets, the coefficients' sign classes, the generator."""
+    h = hashlib.sha256()
+    for part in ("runtime", repr(bank.names), numba.__version__, sys.version,
+                 repr((_PHI, _ETA))):
+        h.update(part.encode())
+        h.update(b"\0")
+    classes = np.array([sign_class(a, b) for a, b in zip(bank.clo, bank.chi)], dtype=np.int8)
+    for a in (np.ascontiguousarray(bank.exps, dtype=np.int64),
+              np.ascontiguousarray(bank.offsets, dtype=np.int64), classes):
+        h.update(repr(a.shape).encode())
+        h.update(a.tobytes())
+    h.update(_generator_source())
+    return h.hexdigest()[:24]
+
+
+def coefficients(bank) -> np.ndarray:
+    """The ``cf`` array of a bank for its runtime kernel: ``[clo, chi, M]`` with
+    ``M`` its :func:`safe_magnitude`."""
+    return np.concatenate([np.asarray(bank.clo, np.float64), np.asarray(bank.chi, np.float64),
+                           [safe_magnitude(bank)]])
+
+
+@dataclass
+class RuntimeBank:
+    """A bank's runtime-coefficient kernel (:func:`compile_runtime`).
+
+    Attributes
+    ----------
+    kernel : numba CFunc
+        ``kernel(vl, vh, cf, ol, oh)``: the enclosures ``[ol[k], oh[k]]`` of
+        every polynomial over the box ``[vl, vh]`` (1-D float64 arrays); its
+        Numba type is a first-class function type, one for every bank.
+    box : numba dispatcher
+        The same function as a Numba kernel (callable from Python).
+    cf : (2 T + 1,) float64
+        This bank's coefficient enclosures and safe magnitude
+        (:func:`coefficients`).
+    """
+
+    key: str
+    path: str
+    generated: bool
+    compile_seconds: float
+    nv: int
+    npoly: int
+    kernel: object = field(repr=False)
+    box: object = field(repr=False)
+    cf: np.ndarray = field(repr=False)
+
+    def enclose(self, lo, hi, /):
+        """(lo, hi), (npoly,), of every polynomial over one box ``[lo, hi]`` (nv,)."""
+        ol, oh = np.empty(self.npoly), np.empty(self.npoly)
+        self.box(np.ascontiguousarray(lo, np.float64), np.ascontiguousarray(hi, np.float64),
+                 self.cf, ol, oh)
+        return ol, oh
+
+
+def compile_runtime(bank, /, *, rows=None) -> RuntimeBank:
+    """Compile a bank into a kernel whose coefficients come at run time.
+
+    One kernel serves every bank with the same variables, exponents and
+    coefficient sign classes: the banks of every geometry of a mechanism
+    and every value of a slice (the coefficients are arb enclosures of the
+    geometry's rationals), so a design-space atlas or a test suite compiles
+    a handful of kernels, not one per design (a baked kernel,
+    :func:`compile_bank`, takes 4-8 s per bank). The cost is the power form
+    (module notes; the interpreter's order) and loads of the coefficients.
+
+    Parameters
+    ----------
+    bank : certify.algebra.PolyBank
+    rows : sequence of int, optional
+        Only these polynomials (:func:`sub_bank`).
+    """
+    if rows is not None:
+        bank = sub_bank(bank, [int(k) for k in rows])
+    key = runtime_key(bank)
+    cf = coefficients(bank)
+    with _LOCK:
+        hit = _MEMORY.get(key)
+        if hit is None:
+            t = time.perf_counter()
+            path = os.path.join(cache_dir(), f"udom_kernel_{key}.py")
+            generated = not os.path.exists(path)
+            if generated:
+                _write_atomic(path, generate_runtime_source(bank, key=key))
+            mod = _import(key, path)
+            hit = RuntimeBank(key=key, path=path, generated=generated,
+                              compile_seconds=time.perf_counter() - t, nv=mod.NV,
+                              npoly=mod.NPOLY, kernel=mod.kernel, box=mod.enclose_box,
+                              cf=cf)
+            _MEMORY[key] = hit
+    return hit if np.array_equal(hit.cf, cf) else RuntimeBank(
+        key=key, path=hit.path, generated=False, compile_seconds=0.0, nv=hit.nv,
+        npoly=hit.npoly, kernel=hit.kernel, box=hit.box, cf=cf)
 
 
 # --- the reference -----------------------------------------------------------------
