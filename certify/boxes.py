@@ -16,7 +16,13 @@ Joint box (rho1, alpha2, alpha3): :func:`jt_signs` returns the signs of
 discriminant (eq. 11). Polynomials come as a bank of exact-coefficient
 arrays (:func:`certify.algebra.kernel_polynomials`): rows 0-3 the form
 ``[P, dP/dv1, dP/dv2, dP/dv3]`` of S_P (workspace) or of eq. (11) (joint),
-rows 4-7 that of S_C.
+rows 4-7 that of S_C. The box tests evaluate them through compiled kernels
+(:func:`box_kernels`, straight-line outward-rounded code of
+:func:`certify.codegen.compile_runtime`), passed as first-class functions:
+the value rows first, the whole bank only where a value straddles 0. The
+rejected alternative, a kernel per bank called as a global, would compile
+every box test again for each geometry and slice value (Numba caches a
+function taking a dispatcher per dispatcher, and not across processes).
 
 Tightening: the natural enclosure is tried first; when it straddles 0 the
 mean-value form ``P(m) + sum_i dP/dv_i(box) (v_i - m_i)`` with the exact
@@ -33,31 +39,20 @@ from .jit import jit
 
 
 @jit
-def _natural(bank_e, bank_lo, bank_hi, offs, f, tbl_box):
-    """Natural enclosure of the value row of form ``f`` over the box."""
-    k = 4 * f
-    return ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
-                                 tbl_box[0], tbl_box[1])
+def _mean_value_sign(nat, mv, fl, fh, r, d1, d2, d3, f1, f2, f3):
+    """Sign of ``nat`` intersected with the mean-value form of the value row ``r``.
 
-
-@jit
-def _mean_value_sign(bank_e, bank_lo, bank_hi, offs, f, nat, tbl_box, tbl_mid, d1, d2, d3,
-                     f1, f2, f3):
-    """Sign of ``nat`` intersected with the mean-value form of form ``f``.
-
-    ``P(mid) + sum_i dP/dv_i(box) f_i (v_i - mid_i)``: ``tbl_mid`` is the power
-    table of the midpoint, ``d1..d3`` the box minus its midpoint along the
-    three coordinates ((0, 0) for a thin one), ``f1..f3`` the chain-rule
-    factors of the derivative rows (1 where the variable is the coordinate).
+    ``P(mid) + sum_i dP/dv_i(box) f_i (v_i - mid_i)``: ``mv`` is the
+    enclosure of ``P`` at the midpoint, ``fl, fh`` the full bank over the
+    box (the gradient rows ``r + 1 .. r + 3``), ``d1..d3`` the box minus its
+    midpoint along the three coordinates ((0, 0) for a thin one), ``f1..f3``
+    the chain-rule factors of the derivative rows (1 where the variable is
+    the coordinate).
     """
-    k = 4 * f
-    mv = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k], offs[k + 1],
-                               tbl_mid[0], tbl_mid[1])
     for j, dj, fj in ((1, d1, f1), (2, d2, f2), (3, d3, f3)):
         if dj[0] == 0.0 and dj[1] == 0.0:
             continue  # a thin coordinate
-        gj = ia.poly_enclose_table(bank_e, bank_lo, bank_hi, offs[k + j],
-                                   offs[k + j + 1], tbl_box[0], tbl_box[1])
+        gj = (fl[r + j], fh[r + j])
         mv = ia.add(mv, ia.mul(ia.mul(gj, fj), dj))
     return ia.sign(ia.intersect(nat, mv))
 
@@ -74,21 +69,45 @@ ANGLES = frozenset({"phi", "alpha2", "alpha3"})
 BLOCK = 256
 
 
+#: the value rows of each space's bank (the rest are their gradient rows)
+VALUE_ROWS = {0: (0, 4), 1: (0,)}
+
+
 @jit
-def scratch(nv, dmax):
-    """Work arrays of one box test: (vlo, vhi, mlo, mhi, power tables of box and midpoint)."""
+def scratch(nv):
+    """Work arrays of one box test: (vlo, vhi, mlo, mhi, (ol, oh), (ml, mh), (fl, fh)):
+    the box and its midpoint, the value rows over the box and at the midpoint,
+    the full bank over the box (8 polynomials at most)."""
     return (np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv),
-            (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1))),
-            (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1))))
+            (np.empty(8), np.empty(8)), (np.empty(8), np.empty(8)),
+            (np.empty(8), np.empty(8)))
 
 
 @jit
 def tables(vlo, vhi, mlo, mhi, dmax):
     """Power tables of a box ``[vlo, vhi]`` and of its midpoint enclosure (allocating)."""
-    sc = scratch(vlo.shape[0], dmax)
-    ia.power_table(vlo, vhi, dmax, sc[4][0], sc[4][1])
-    ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
-    return sc[4], sc[5]
+    nv = vlo.shape[0]
+    tb = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
+    tm = (np.empty((nv, dmax + 1)), np.empty((nv, dmax + 1)))
+    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
+    ia.power_table(mlo, mhi, dmax, tm[0], tm[1])
+    return tb, tm
+
+
+def box_kernels(bank, space: int):
+    """``kb = (kv, cv, kf, cf)``, the compiled polynomials of a box test.
+
+    ``kv`` encloses the value rows of the bank (:data:`VALUE_ROWS`), ``kf``
+    the whole bank (values and gradient rows); ``cv``, ``cf`` are their
+    coefficient arrays. Both kernels are runtime-coefficient kernels
+    (:func:`certify.codegen.compile_runtime`): one compiled kernel per
+    polynomial pattern, so every geometry and slice value shares it, and
+    the box tests taking them are compiled once.
+    """
+    from .codegen import compile_runtime
+    v = compile_runtime(bank, rows=VALUE_ROWS[space])
+    f = compile_runtime(bank)
+    return (v.kernel, v.cf, f.kernel, f.cf)
 
 
 @jit
@@ -100,12 +119,13 @@ def _delta(V, m):
 
 
 @jit
-def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
+def ws_signs(blo, bhi, mid, g, kb, sc):
     """(reach, sp, sc) three-valued signs over a workspace box (module notes).
 
-    ``mid`` is a point of the box (its centre); ``sc`` is a :func:`scratch`
-    of 4 variables. ``sp`` and ``sc`` are computed only where ``reach = +1``
-    (0 otherwise); the sign of S_C only where ``sp != 0``.
+    ``mid`` is a point of the box (its centre); ``kb`` the kernels of
+    :func:`box_kernels`, ``sc`` a :func:`scratch` of 4 variables. ``sp`` and
+    ``sc`` are computed only where ``reach = +1`` (0 otherwise); the sign of
+    S_C is reported only where ``sp != 0``.
     """
     l2, l3, b = g[0], g[1], g[3]
     X = (blo[0], bhi[0])
@@ -120,50 +140,45 @@ def ws_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
         return -1, 0, 0
     if not inside:
         return 0, 0, 0
-    vlo, vhi = sc[0], sc[1]
+    vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
+    ol, oh = sc[4]
     vlo[0], vlo[1], vlo[2], vlo[3] = X[0], Y[0], C[0], S[0]
     vhi[0], vhi[1], vhi[2], vhi[3] = X[1], Y[1], C[1], S[1]
-    ia.power_table(vlo, vhi, dmax, sc[4][0], sc[4][1])
+    kb[0](vlo, vhi, kb[1], ol, oh)
+    nat_p = (ol[0], oh[0])
+    nat_c = (ol[1], oh[1])
+    sp = ia.sign(nat_p)
+    scs = ia.sign(nat_c)
+    if sp != 0 and scs != 0:
+        return 1, sp, scs
+    # the mean-value forms: the value rows at the midpoint, the gradients on the box
+    Cm = ia.cos((mid[2], mid[2]))
+    Sm = ia.sin((mid[2], mid[2]))
+    mlo[0], mlo[1], mlo[2], mlo[3] = mid[0], mid[1], Cm[0], Sm[0]
+    mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
+    ml, mh = sc[5]
+    fl, fh = sc[6]
+    kb[0](mlo, mhi, kb[1], ml, mh)
+    kb[2](vlo, vhi, kb[3], fl, fh)
     d1 = _delta(X, mid[0])
     d2 = _delta(Y, mid[1])
     d3 = _delta(P, mid[2])
-    sp, ready = _ws_sign(0, be, blo_c, bhi_c, offs, dmax, sc, mid, False, d1, d2, d3)
+    one = (1.0, 1.0)
     if sp == 0:
-        return 1, 0, 0   # S_C is tried only where S_P is decided
-    scs, ready = _ws_sign(1, be, blo_c, bhi_c, offs, dmax, sc, mid, ready, d1, d2, d3)
+        sp = _mean_value_sign(nat_p, (ml[0], mh[0]), fl, fh, 0, d1, d2, d3, one, one, one)
+        if sp == 0:
+            return 1, 0, 0   # S_C is reported only where S_P is decided
+    if scs == 0:
+        scs = _mean_value_sign(nat_c, (ml[1], mh[1]), fl, fh, 4, d1, d2, d3, one, one, one)
     return 1, sp, scs
 
 
 @jit
-def _ws_sign(f, be, blo_c, bhi_c, offs, dmax, sc, mid, ready, d1, d2, d3):
-    """Sign of workspace form ``f``: natural first, then the mean-value form.
-
-    The midpoint's power table is built only when a natural enclosure
-    straddles 0 (most boxes are decided without it); ``ready`` says it is
-    built. Returns (sign, ready).
-    """
-    tb = sc[4]
-    nat = _natural(be, blo_c, bhi_c, offs, f, tb)
-    sg = ia.sign(nat)
-    if sg != 0:
-        return sg, ready
-    if not ready:
-        mlo, mhi = sc[2], sc[3]
-        Cm = ia.cos((mid[2], mid[2]))
-        Sm = ia.sin((mid[2], mid[2]))
-        mlo[0], mlo[1], mlo[2], mlo[3] = mid[0], mid[1], Cm[0], Sm[0]
-        mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
-        ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
-    one = (1.0, 1.0)
-    return _mean_value_sign(be, blo_c, bhi_c, offs, f, nat, tb, sc[5], d1, d2, d3,
-                            one, one, one), True
-
-
-@jit
-def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
+def jt_signs(blo, bhi, mid, g, kb, sc):
     """(sign cos alpha2, sign sin alpha3, sign of eq. 11) over a joint box.
 
-    ``sc`` is a :func:`scratch` of 3 variables.
+    ``kb`` the kernels of :func:`box_kernels`, ``sc`` a :func:`scratch` of 3
+    variables.
     """
     R = (blo[0], bhi[0])
     A2 = (blo[1], bhi[1])
@@ -173,24 +188,27 @@ def jt_signs(blo, bhi, mid, g, be, blo_c, bhi_c, offs, dmax, sc):
     Y = ia.scale(g[0], ia.sin(A2))
     K = ia.scale(g[1], ia.cos(A3))
     vlo, vhi, mlo, mhi = sc[0], sc[1], sc[2], sc[3]
+    ol, oh = sc[4]
     vlo[0], vlo[1], vlo[2] = R[0], Y[0], K[0]
     vhi[0], vhi[1], vhi[2] = R[1], Y[1], K[1]
-    tb = sc[4]
-    ia.power_table(vlo, vhi, dmax, tb[0], tb[1])
-    nat = _natural(be, blo_c, bhi_c, offs, 0, tb)
+    kb[0](vlo, vhi, kb[1], ol, oh)
+    nat = (ol[0], oh[0])
     disc = ia.sign(nat)
     if disc == 0:
         Ym = ia.scale(g[0], ia.sin((mid[1], mid[1])))
         Km = ia.scale(g[1], ia.cos((mid[2], mid[2])))
         mlo[0], mlo[1], mlo[2] = mid[0], Ym[0], Km[0]
         mhi[0], mhi[1], mhi[2] = mid[0], Ym[1], Km[1]
-        ia.power_table(mlo, mhi, dmax, sc[5][0], sc[5][1])
+        ml, mh = sc[5]
+        fl, fh = sc[6]
+        kb[0](mlo, mhi, kb[1], ml, mh)
+        kb[2](vlo, vhi, kb[3], fl, fh)
         d1 = _delta(R, mid[0])
         d2 = _delta(A2, mid[1])
         d3 = _delta(A3, mid[2])
         # chain rule: dy/dalpha2 = l2 cos alpha2, dK/dalpha3 = -l3 sin alpha3
         f2 = ia.scale(g[0], C2)
         f3 = ia.scale(-g[1], S3)
-        disc = _mean_value_sign(be, blo_c, bhi_c, offs, 0, nat, tb, sc[5], d1, d2, d3,
+        disc = _mean_value_sign(nat, (ml[0], mh[0]), fl, fh, 0, d1, d2, d3,
                                 (1.0, 1.0), f2, f3)
     return ia.sign(C2), ia.sign(S3), disc

@@ -19,9 +19,11 @@ is left alone.
 """
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 import numba
+from numba.core.errors import NumbaExperimentalFeatureWarning
 
 
 def _cache_dir() -> str:
@@ -40,6 +42,13 @@ def _cache_dir() -> str:
         "udom")
     return os.path.join(base, "numba-" + h.hexdigest()[:16])
 
+
+# The box tests take compiled polynomial kernels as first-class functions
+# (certify.boxes.box_kernels): one compiled and cached box test serves every
+# kernel. Numba calls the feature experimental and warns at each compilation;
+# it is tested here (tests/test_codegen.py), so the warning is only noise.
+warnings.filterwarnings("ignore", message="First-class function type feature is experimental",
+                        category=NumbaExperimentalFeatureWarning)
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()

@@ -62,7 +62,7 @@ from scipy.sparse.csgraph import connected_components
 from . import exact, fibre as fb, intervals as ia
 from .adjacency import leaf_graph
 from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
-from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, jt_signs, scratch, ws_signs
+from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, box_kernels, jt_signs, scratch, ws_signs
 from .errors import InputError
 from .jit import jit, pjit
 from .labels import expected_codes, fields
@@ -107,11 +107,11 @@ def _cert_box(coords, i, level, lo, hi, axes, flo, fhi, per, blo, bhi, mid):
 
 
 @jit
-def _signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work):
+def _signs(space, blo, bhi, mid, g, kb, work):
     """The signs of :mod:`certify.boxes` (the thin points of the straddle test)."""
     if space == WORKSPACE:
-        return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
-    return jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+        return ws_signs(blo, bhi, mid, g, kb, work)
+    return jt_signs(blo, bhi, mid, g, kb, work)
 
 
 #: value of the third joint sign where the fibre test, not the sign of eq. (11),
@@ -144,7 +144,7 @@ def sin_open_sign(A):
 
 
 @jit
-def jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+def jt_box_signs(blo, bhi, mid, g, kb, work, fbk, fints, froles,
                  fowner, fdlo, fdhi, fbudget, fs):
     """The RPR-2PRR's joint box test, of the fast map and of the certifier alike.
 
@@ -177,11 +177,10 @@ def jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, fro
     (a zero budget skips the fibre test), ``fs`` the scratch of
     :func:`fibre_scratch`.
     """
-    s0, s1, s2 = jt_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
+    s0, s1, s2 = jt_signs(blo, bhi, mid, g, kb, work)
     if s1 == 0:
         s1 = sin_open_sign((blo[2], bhi[2]))
-    if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, be, bl, bh, offs, dmax,
-                                                     work):
+    if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, kb, work):
         if fb.joint_box_fibre(fbk, fints, froles, fowner, fdlo, fdhi, fbudget, blo, bhi,
                               fs[0], fs[1], fs[2], fs[3]):
             s2 = FIBRE
@@ -189,7 +188,7 @@ def jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, fro
 
 
 @jit
-def _disc_changes(blo, bhi, g, be, bl, bh, offs, dmax, work):
+def _disc_changes(blo, bhi, g, kb, work):
     """Does eq. (11) take two proved signs at corners of the joint box?
 
     The count then differs between two points of the box (disc < 0 is two
@@ -209,7 +208,7 @@ def _disc_changes(blo, bhi, g, be, bl, bh, offs, dmax, work):
             p[j] = bhi[j] if up else blo[j]
         if dup:
             continue
-        d = jt_signs(p, p, p, g, be, bl, bh, offs, dmax, work)[2]
+        d = jt_signs(p, p, p, g, kb, work)[2]
         pos = pos or d > 0
         neg = neg or d < 0
         if pos and neg:
@@ -226,30 +225,29 @@ def fibre_scratch(froles, fints, fdmax):
 
 
 @jit
-def box_signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+def box_signs(space, blo, bhi, mid, g, kb, work, fbk, fints, froles,
               fowner, fdlo, fdhi, fbudget, fs):
     """The three proved signs of a box: :func:`certify.boxes.ws_signs` for the
     workspace, :func:`jt_box_signs` for the joint space."""
     if space == WORKSPACE:
-        return ws_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work)
-    return jt_box_signs(blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints, froles,
+        return ws_signs(blo, bhi, mid, g, kb, work)
+    return jt_box_signs(blo, bhi, mid, g, kb, work, fbk, fints, froles,
                         fowner, fdlo, fdhi, fbudget, fs)
 
 
 @pjit
-def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
-                dmax, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, out):
+def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, out):
     """Three proved signs of every leaf box (:func:`box_signs`)."""
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
-        work = scratch(4 if space == WORKSPACE else 3, dmax)
+        work = scratch(4 if space == WORKSPACE else 3)
         fs = fibre_scratch(froles, fints, fbk[4])
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-            s = box_signs(space, blo, bhi, mid, g, be, bl, bh, offs, dmax, work, fbk, fints,
+            s = box_signs(space, blo, bhi, mid, g, kb, work, fbk, fints,
                           froles, fowner, fdlo, fdhi, fbudget, fs)
             out[i, 0] = s[0]
             out[i, 1] = s[1]
@@ -271,8 +269,7 @@ def _differ(space, a0, a1, a2, b0, b1, b2):
 
 
 @pjit
-def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh, offs,
-               dmax, out):
+def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, out):
     """``out[i]``: two points of leaf i (its centre and 2^n corners) carry labels
     proved different. Points are tried in turn and the search stops at the
     first such pair. A "point" keeps the slice coordinate's enclosure, so each
@@ -287,7 +284,7 @@ def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh
         plo = np.empty(3)
         phi = np.empty(3)
         seen = np.empty((k, 3), dtype=np.int64)
-        work = scratch(4 if space == WORKSPACE else 3, dmax)
+        work = scratch(4 if space == WORKSPACE else 3)
         _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
         out[i] = False
         for p in range(k):
@@ -305,7 +302,7 @@ def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, be, bl, bh
                     v = blo[ax]
                 plo[ax] = v
                 phi[ax] = v
-            s = _signs(space, plo, phi, plo, g, be, bl, bh, offs, dmax, work)
+            s = _signs(space, plo, phi, plo, g, kb, work)
             found = False
             for q in range(p):
                 if _differ(space, s[0], s[1], s[2], seen[q, 0], seen[q, 1], seen[q, 2]):
@@ -377,7 +374,7 @@ def _kernel_args(m, levels=None, coords=None, widen=False, bank=None, fixed=None
     return ((m.level if levels is None else levels).astype(np.int64),
             m.coords if coords is None else coords, r.lo, r.hi, r.axis_index, flo, fhi,
             np.array(r.periodic, dtype=np.bool_) & widen, r.space, m.geom.as_array(),
-            bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax)
+            box_kernels(bank, r.space))
 
 
 def fibre_kernels(geom, budget: int = JOINT_FIBRE_BUDGET):

@@ -92,13 +92,13 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 
 @pjit
-def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, offs,
-              dmax, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, proven):
+def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, froles, fowner,
+              fdlo, fdhi, fbudget, proven):
     """Uniformity bits of every box of one level (parallel over boxes).
 
-    The bank (be, blo_c, bhi_c, offs) holds the forms of S_P and S_C for the
-    workspace, of the joint discriminant for the joint space
-    (:func:`certify.algebra.kernel_polynomials`); ``fbk ... fbudget`` are the
+    ``kb`` are the compiled forms of S_P and S_C for the workspace, of the
+    joint discriminant for the joint space (:func:`certify.boxes.box_kernels`
+    of :func:`certify.algebra.kernel_polynomials`); ``fbk ... fbudget`` are the
     fibre test's kernels (:func:`certify.maps.fibre_kernels`). The box test is
     the certifier's (:func:`certify.maps.box_signs`).
     """
@@ -107,12 +107,12 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, be, blo_c, bhi_c, of
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
-        work = scratch(4 if space == WORKSPACE else 3, dmax)
+        work = scratch(4 if space == WORKSPACE else 3)
         fs = fibre_scratch(froles, fints, fbk[4])
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-            s = box_signs(space, blo, bhi, c, g, be, blo_c, bhi_c, offs, dmax, work, fbk,
-                          fints, froles, fowner, fdlo, fdhi, fbudget, fs)
+            s = box_signs(space, blo, bhi, c, g, kb, work, fbk, fints, froles, fowner, fdlo,
+                          fdhi, fbudget, fs)
             proven[i] = signs_bits(space, s[0], s[1], s[2])
 
 

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from certify.algebra import slice_bank
+from certify.boxes import box_kernels
 from certify.errors import InputError
 from certify.geometry import Geometry
 from certify.labels import FULL
@@ -283,15 +284,14 @@ def box_test(region: Region, geom: Geometry):
     :func:`certify.maps.fibre_kernels` on joint boxes), ``label`` is
     :func:`label_leaves`, ``full`` the bits of a uniform box.
     """
-    bank = slice_bank(region.space, region.slice_text, geom)
+    kb = box_kernels(slice_bank(region.space, region.slice_text, geom), region.space)
     g = geom.as_array()
     fk = fibre_kernels(geom)
 
     def classify(boxes, level):
         proven = np.empty(boxes.shape[0], dtype=np.uint8)
         _classify(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
-                  region.space, g, bank.exps, bank.clo, bank.chi, bank.offsets,
-                  bank.dmax, *fk, proven)
+                  region.space, g, kb, *fk, proven)
         return proven
 
     def label(boxes, level, uniform, k_seen):

@@ -378,3 +378,69 @@ def test_rounding_intrinsics_are_the_interval_primitive():
         a, b, c, d, e, f = both(float(v))
         assert a == b and c == d and e == f, v
         assert a < v < c
+
+
+# --- runtime-coefficient kernels (the box tests' kernels) ---------------------------
+@pytest.mark.parametrize("name", list(BANKS))
+def test_runtime_kernel_contains_exact_values(name, rng):
+    # the kernel the box tests call: exact values inside, the interpreter's width
+    space, sl, _ = BANKS[name]
+    bank = _bank(space, sl)
+    rb = codegen.compile_runtime(bank)
+    polys, _ = _exact_polys(space)
+    lo, hi = special_boxes(bank, rng, n_random=40)
+    IL, IH = codegen.interpret(bank, lo, hi)
+    checked = 0
+    for i in range(lo.shape[0]):
+        ol, oh = rb.enclose(lo[i], hi[i])
+        # the power form is the interpreter's order: the same width up to the
+        # rounding of each operation
+        w, wi = oh - ol, IH[i] - IL[i]
+        fin = np.isfinite(wi)
+        assert np.all(w[fin] <= wi[fin] * (1 + 2.0 ** -30) + SLACK * np.abs(IH[i][fin]) + 1e-300)
+        for p in _points(lo[i], hi[i], rng, extra=1):
+            if not np.all(np.isfinite(p)) or np.max(np.abs(p)) > 1e30:
+                continue
+            args = [_fq(v) for v in p]
+            args[1] = flint.fmpq(1, 2)
+            for k, poly in enumerate(polys):
+                assert _contains(ol[k], oh[k], poly(*args)), (name, i, k, lo[i], hi[i])
+                checked += 1
+    assert checked > 500
+
+
+def test_runtime_kernel_serves_every_geometry(rng):
+    # one compiled kernel for the banks of two geometries: the coefficients differ,
+    # each enclosure holds its own geometry's exact values
+    g1, g2 = Geometry(), Geometry(l2=2.5, l3=3.5, a=1.25, b=0.75)
+    b1, b2 = kernel_polynomials(g1)[0], kernel_polynomials(g2)[0]
+    r1, r2 = codegen.compile_runtime(b1), codegen.compile_runtime(b2)
+    assert r1.key == r2.key and r1.kernel is r2.kernel
+    assert not np.array_equal(r1.cf, r2.cf)
+    lo = np.array([0.3, -0.4, 0.2, 0.5])
+    hi = np.array([0.5, -0.1, 0.4, 0.7])
+    for g, rb in ((g1, r1), (g2, r2)):
+        polys, _ = bank_polynomials(g, 0)
+        ol, oh = rb.enclose(lo, hi)
+        for p in _points(lo, hi, rng):
+            args = [_fq(v) for v in p]
+            for k, poly in enumerate(polys):
+                assert _contains(ol[k], oh[k], poly(*args)), (g, k)
+    assert not np.array_equal(r1.enclose(lo, hi)[0], r2.enclose(lo, hi)[0])
+    # a coefficient of another sign class is another kernel (the products branch on it)
+    clo, chi = b1.clo.copy(), b1.chi.copy()
+    clo[0], chi[0] = -abs(clo[0]) - 1.0, abs(chi[0]) + 1.0
+    other = PolyBank(b1.names, b1.exps, clo, chi, b1.coef, b1.offsets, b1.dmax)
+    assert codegen.runtime_key(other) != r1.key
+
+
+def test_runtime_kernel_outside_the_fast_path_is_the_interpreter():
+    bank = _bank(0, "y=0.5")
+    rb = codegen.compile_runtime(bank)
+    for lo, hi in (([math.nan] * 4, [math.nan] * 4), ([-math.inf, 0.5, 0, 0], [1, 0.5, 1, 1]),
+                   ([1.0, 0.5, 0.5, 0.5], [0.0, 0.5, 0.6, 0.6])):
+        lo, hi = np.array(lo, float), np.array(hi, float)
+        ol, oh = rb.enclose(lo, hi)
+        IL, IH = codegen.interpret(bank, lo[None], hi[None])
+        np.testing.assert_array_equal(ol, IL[0])
+        np.testing.assert_array_equal(oh, IH[0])

@@ -133,7 +133,8 @@ def test_fast_map_leaves_on_the_complex_arc_are_uniform(slice0):
     from octree.labels import _classify
     r = m.region
     from certify.algebra import slice_bank
-    bank = slice_bank(r.space, r.slice_text, m.geom)
+    from certify.boxes import box_kernels
+    kb = box_kernels(slice_bank(r.space, r.slice_text, m.geom), r.space)
     for K in np.linspace(1.62, 1.72, 11):
         rho1, a3 = on_curve(K)
         for p in ((rho1, a3), (rho1, -a3)):
@@ -143,8 +144,8 @@ def test_fast_map_leaves_on_the_complex_arc_are_uniform(slice0):
             # the same box without the fibre test: the count is not proved
             proven = np.empty(1, dtype=np.uint8)
             _classify(m.coords[[leaf]], int(m.level[leaf]), r.lo, r.hi, r.axis_index,
-                      r.fixed, r.space, m.geom.as_array(), bank.exps, bank.clo, bank.chi,
-                      bank.offsets, bank.dmax, *fibre_kernels(m.geom, 0), proven)
+                      r.fixed, r.space, m.geom.as_array(), kb, *fibre_kernels(m.geom, 0),
+                      proven)
             assert not proven[0] & J_DKP
 
 
