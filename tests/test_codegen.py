@@ -393,11 +393,10 @@ def test_runtime_kernel_contains_exact_values(name, rng):
     checked = 0
     for i in range(lo.shape[0]):
         ol, oh = rb.enclose(lo[i], hi[i])
-        # the power form is the interpreter's order: the same width up to the
-        # rounding of each operation
+        # never much wider than the interpreter (the order is chosen on the pattern)
         w, wi = oh - ol, IH[i] - IL[i]
         fin = np.isfinite(wi)
-        assert np.all(w[fin] <= wi[fin] * (1 + 2.0 ** -30) + SLACK * np.abs(IH[i][fin]) + 1e-300)
+        assert np.all(w[fin] <= FACTOR * wi[fin] + SLACK * np.abs(IH[i][fin]) + 1e-300)
         for p in _points(lo[i], hi[i], rng, extra=1):
             if not np.all(np.isfinite(p)) or np.max(np.abs(p)) > 1e30:
                 continue
