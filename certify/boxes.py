@@ -99,7 +99,9 @@ def box_kernels(bank, space: int):
 
     ``kv`` encloses the value rows of the bank (:data:`VALUE_ROWS`), ``kf``
     the whole bank (values and gradient rows); ``cv``, ``cf`` are their
-    coefficient arrays. Both kernels are runtime-coefficient kernels
+    coefficient arrays. A kernel returns 1 for a box outside its fast path
+    (non-finite, reversed or huge ends); the box tests then leave the sign
+    open, which is always sound. Both kernels are runtime-coefficient kernels
     (:func:`certify.codegen.compile_runtime`): one compiled kernel per
     polynomial pattern, so every geometry and slice value shares it, and
     the box tests taking them are compiled once.
@@ -144,7 +146,8 @@ def ws_signs(blo, bhi, mid, g, kb, sc):
     ol, oh = sc[4]
     vlo[0], vlo[1], vlo[2], vlo[3] = X[0], Y[0], C[0], S[0]
     vhi[0], vhi[1], vhi[2], vhi[3] = X[1], Y[1], C[1], S[1]
-    kb[0](vlo, vhi, kb[1], ol, oh)
+    if kb[0](vlo, vhi, kb[1], ol, oh) != 0:
+        return 1, 0, 0      # outside the kernels' fast path (never for a finite map box)
     nat_p = (ol[0], oh[0])
     nat_c = (ol[1], oh[1])
     sp = ia.sign(nat_p)
@@ -158,8 +161,8 @@ def ws_signs(blo, bhi, mid, g, kb, sc):
     mhi[0], mhi[1], mhi[2], mhi[3] = mid[0], mid[1], Cm[1], Sm[1]
     ml, mh = sc[5]
     fl, fh = sc[6]
-    kb[0](mlo, mhi, kb[1], ml, mh)
-    kb[2](vlo, vhi, kb[3], fl, fh)
+    if kb[0](mlo, mhi, kb[1], ml, mh) != 0 or kb[2](vlo, vhi, kb[3], fl, fh) != 0:
+        return 1, sp, (scs if sp != 0 else 0)
     d1 = _delta(X, mid[0])
     d2 = _delta(Y, mid[1])
     d3 = _delta(P, mid[2])
@@ -191,7 +194,8 @@ def jt_signs(blo, bhi, mid, g, kb, sc):
     ol, oh = sc[4]
     vlo[0], vlo[1], vlo[2] = R[0], Y[0], K[0]
     vhi[0], vhi[1], vhi[2] = R[1], Y[1], K[1]
-    kb[0](vlo, vhi, kb[1], ol, oh)
+    if kb[0](vlo, vhi, kb[1], ol, oh) != 0:
+        return ia.sign(C2), ia.sign(S3), 0     # outside the kernels' fast path
     nat = (ol[0], oh[0])
     disc = ia.sign(nat)
     if disc == 0:
@@ -201,8 +205,8 @@ def jt_signs(blo, bhi, mid, g, kb, sc):
         mhi[0], mhi[1], mhi[2] = mid[0], Ym[1], Km[1]
         ml, mh = sc[5]
         fl, fh = sc[6]
-        kb[0](mlo, mhi, kb[1], ml, mh)
-        kb[2](vlo, vhi, kb[3], fl, fh)
+        if kb[0](mlo, mhi, kb[1], ml, mh) != 0 or kb[2](vlo, vhi, kb[3], fl, fh) != 0:
+            return ia.sign(C2), ia.sign(S3), 0
         d1 = _delta(R, mid[0])
         d2 = _delta(A2, mid[1])
         d3 = _delta(A3, mid[2])

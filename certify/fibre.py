@@ -42,11 +42,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.extending import overload
 
 from . import intervals as ia
 from .algebra import PolyBank
 from .derive import Derivation, diff, var_names
-from .jit import jit
+from .jit import JIT_OPTIONS, jit
 from .mechanism import cos_name, sin_name
 
 #: ring-variable roles
@@ -237,9 +238,95 @@ def _row(roles, owner, var, role):
     return -1
 
 
+#: banks of at most this many terms get compiled row kernels (bank_args); a
+#: larger one is interpreted: Numba compiles about 0.1 s per term (the 3-RPR's
+#: fibre bank, 419 terms, took 51 s), once per machine, against a gain of
+#: about 1.6 on the fibre test of the RPR-2PRR (87 terms)
+ROW_KERNEL_TERMS = 160
+
+
+def bank_args(bank, compiled: bool | None = None):
+    """``bk``, a bank as the kernels of this module take it.
+
+    ``(exps, clo, chi, offsets, dmax, coef)``, interpreted (a power table
+    per box, then a term loop), or the same followed by ``(row, cf)``, its
+    compiled row kernel and coefficients (:func:`certify.codegen.compile_rows`).
+    The kernels dispatch on the length of the tuple at compile time
+    (:func:`_prepare`, :func:`_value`). ``compiled=None``: compiled when the
+    bank has at most :data:`ROW_KERNEL_TERMS` terms.
+    """
+    base = (bank.exps, bank.clo, bank.chi, bank.offsets, max(int(bank.dmax), 1), bank.coef)
+    if compiled is None:
+        compiled = int(bank.offsets[-1]) <= ROW_KERNEL_TERMS
+    if not compiled:
+        return base
+    from .codegen import compile_rows
+    rk = compile_rows(bank)
+    return base + (rk.kernel, rk.cf)
+
+
+def _prepare(bk, V, plo, phi):
+    """Make ``plo, phi`` ready for :func:`_value` over the box ``V``: the power
+    table for an interpreted bank, nothing for a compiled one."""
+    raise NotImplementedError("called from kernels only")
+
+
+def _value(bk, k, V, plo, phi):
+    """Enclosure of polynomial ``k`` of ``bk`` over ``V`` (after :func:`_prepare`)."""
+    raise NotImplementedError("called from kernels only")
+
+
+def _mid_tables(bk, plo, phi):
+    """Scratch for a second box's :func:`_prepare` (the midpoint's tables)."""
+    raise NotImplementedError("called from kernels only")
+
+
+@overload(_prepare, jit_options=JIT_OPTIONS)
+def _prepare_impl(bk, V, plo, phi):
+    if len(bk) > 6:
+        def impl(bk, V, plo, phi):
+            pass
+    else:
+        def impl(bk, V, plo, phi):
+            ia.power_table(V[:, 0], V[:, 1], bk[4], plo, phi)
+    return impl
+
+
+@overload(_value, jit_options=JIT_OPTIONS)
+def _value_impl(bk, k, V, plo, phi):
+    if len(bk) > 6:
+        # the compiled row kernel; the result goes through row 0 of the scratch.
+        # A box outside its fast path (non-finite, reversed or huge ends) gets
+        # the whole line, which decides nothing: the rejected alternative, the
+        # interpreter as a fallback here, cost 130 ns on every call (its
+        # argument handling, even where it is not taken)
+        def impl(bk, k, V, plo, phi):
+            out = plo[0]
+            if bk[6](k, V, bk[7], out) != 0:
+                return (-math.inf, math.inf)
+            return (out[0], out[1])
+    else:
+        def impl(bk, k, V, plo, phi):
+            return ia.poly_enclose_table(bk[0], bk[1], bk[2], bk[3][k], bk[3][k + 1], plo, phi)
+    return impl
+
+
+@overload(_mid_tables, jit_options=JIT_OPTIONS)
+def _mid_tables_impl(bk, plo, phi):
+    if len(bk) > 6:
+        def impl(bk, plo, phi):
+            return plo, phi
+    else:
+        def impl(bk, plo, phi):
+            return np.empty_like(plo), np.empty_like(phi)
+    return impl
+
+
 @jit
 def _ev(bk, k, V, plo, phi):
-    return enclose(bk[0], bk[1], bk[2], bk[3], k, V, plo, phi, bk[4])
+    """Enclosure of polynomial ``k`` of ``bk`` over ``V`` (:func:`bank_args`)."""
+    _prepare(bk, V, plo, phi)
+    return _value(bk, k, V, plo, phi)
 
 
 @jit
@@ -403,23 +490,22 @@ def centred_form(bk, k, grad, V, M, B, plo, phi):
     fails on most boxes of the 3-RPR: its terms cancel by many orders of
     magnitude, and the cos/sin rows of an angle are treated as independent.
     """
-    e, clo, chi, offs, dmax = bk[0], bk[1], bk[2], bk[3], bk[4]
-    # one power table of the box for the value and every gradient row, one
-    # of the midpoint (a table per row cost more than the rows themselves)
-    ia.power_table(V[:, 0], V[:, 1], dmax, plo, phi)
-    nat = ia.poly_enclose_table(e, clo, chi, offs[k], offs[k + 1], plo, phi)
+    # one preparation (the power table, if interpreted) of the box for the value
+    # and every gradient row, one of the midpoint (a table per row cost more
+    # than the rows themselves)
+    _prepare(bk, V, plo, phi)
+    nat = _value(bk, k, V, plo, phi)
     if nat[0] > 0.0 or nat[1] < 0.0:
         return nat
-    mlo = np.empty_like(plo)
-    mhi = np.empty_like(phi)
-    ia.power_table(M[:, 0], M[:, 1], dmax, mlo, mhi)
-    mv = ia.poly_enclose_table(e, clo, chi, offs[k], offs[k + 1], mlo, mhi)
+    mlo, mhi = _mid_tables(bk, plo, phi)
+    _prepare(bk, M, mlo, mhi)
+    mv = _value(bk, k, M, mlo, mhi)
     for j in range(B.shape[0]):
         if B[j, 0] == B[j, 1]:
             continue
         mid = 0.5 * (B[j, 0] + B[j, 1])
         dj = ia.sub((B[j, 0], B[j, 1]), (mid, mid))
-        g = ia.poly_enclose_table(e, clo, chi, offs[grad + j], offs[grad + j + 1], plo, phi)
+        g = _value(bk, grad + j, V, plo, phi)
         mv = ia.add(mv, ia.mul(g, dj))
     return ia.intersect(nat, mv)
 

@@ -863,7 +863,7 @@ def extra_bank(mech):
 
 def _args(k):
     b = k.bank
-    return (b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints, k.roles, k.owner
+    return fb.bank_args(b), k.ints, k.roles, k.owner
 
 
 def max_sub_levels(ndim: int) -> int:

@@ -218,10 +218,12 @@ def _disc_changes(blo, bhi, g, kb, work):
 
 @jit
 def fibre_scratch(froles, fints, fdmax):
-    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi)."""
+    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi); the
+    power tables have room for the box's and the midpoint's
+    (:func:`certify.fibre.centred_form`)."""
     nv = froles.shape[0]
     return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
-            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)))
+            np.empty((2 * nv, fdmax + 1)), np.empty((2 * nv, fdmax + 1)))
 
 
 @jit
@@ -402,7 +404,7 @@ def _fibre_kernels(key):
         if v.is_angle:
             lo[j], hi[j] = ia.round_down(-math.pi), ia.round_up(math.pi)
     b = k.bank
-    return ((b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef), k.ints, k.roles, k.owner,
+    return (fb.bank_args(b), k.ints, k.roles, k.owner,
             lo, hi)
 
 

@@ -313,7 +313,7 @@ def certify_path_mechanism(m, points, slice_text: str | None = None, mode: int =
             raise InputError(f"the path leaves the domain [{lo_:g}, {hi_:g}] of {pose[ax]}")
     k = fibre.pack(d)
     b = k.bank
-    bk = (b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef)
+    bk = fibre.bank_args(b)
     branches = np.array(d.modes[mode], dtype=np.int64)
     t0 = time.perf_counter()
     out = {"mechanism": m.name, "slice": slice_text, "mode": mode, "points": P.tolist(),

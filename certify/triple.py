@@ -183,7 +183,7 @@ def pack_forms(m: Mechanism, unknowns, named: dict, equations, fixed) -> Problem
                    names=tuple(unknowns), lo=np.array(lo), hi=np.array(hi),
                    periodic=np.array(per),
                    equations=np.array([forms[e] for e in equations], dtype=np.int64),
-                   bk=(bank.exps, bank.clo, bank.chi, bank.offsets, bank.dmax),
+                   bk=fb.bank_args(bank),
                    forms=forms, roles=packed.roles, owner=packed.owner, V0=V0, M0=M0,
                    B0=B0, slice=fixed, packed=packed)
 

@@ -411,7 +411,7 @@ class Pipeline:
     def args(self, mode: int, kernels: fb.Kernels | None = None):
         k = kernels or self.kernels
         b = k.bank
-        bk = (b.exps, b.clo, b.chi, b.offsets, b.dmax, b.coef)
+        bk = fb.bank_args(b)
         return (bk, k.ints, k.roles, k.owner, k.lo, k.hi, self.branches(mode))
 
     # ---- points ----

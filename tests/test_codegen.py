@@ -443,3 +443,50 @@ def test_runtime_kernel_outside_the_fast_path_is_the_interpreter():
         IL, IH = codegen.interpret(bank, lo[None], hi[None])
         np.testing.assert_array_equal(ol, IL[0])
         np.testing.assert_array_equal(oh, IH[0])
+
+
+def test_row_kernel_contains_exact_values(rng):
+    # the row kernel (one polynomial per call, the fibre test's) on a bank with
+    # exact values: the paper's workspace forms, y = 1/2
+    bank = _bank(0, "y=0.5")
+    rk = codegen.compile_rows(bank)
+    assert rk.kind == "rows" and rk.npoly == len(bank.offsets) - 1
+    polys, _ = _exact_polys(0)
+    lo, hi = special_boxes(bank, rng, n_random=30)
+    IL, IH = codegen.interpret(bank, lo, hi)
+    checked = 0
+    for i in range(lo.shape[0]):
+        ol, oh = rk.enclose(lo[i], hi[i])
+        w, wi = oh - ol, IH[i] - IL[i]
+        fin = np.isfinite(wi)
+        assert np.all(w[fin] <= FACTOR * wi[fin] + SLACK * np.abs(IH[i][fin]) + 1e-300)
+        for p in _points(lo[i], hi[i], rng, extra=1):
+            if not np.all(np.isfinite(p)) or np.max(np.abs(p)) > 1e30:
+                continue
+            args = [_fq(v) for v in p]
+            args[1] = flint.fmpq(1, 2)
+            for k, poly in enumerate(polys):
+                assert _contains(ol[k], oh[k], poly(*args)), (i, k, lo[i], hi[i])
+                checked += 1
+    assert checked > 500
+
+
+def test_kernels_refuse_boxes_outside_their_fast_path():
+    # a box the straight-line code may not take (reversed, non-finite, huge ends)
+    # makes a kernel return 1 and write nothing; the callers then decide nothing
+    bank = _bank(0, "y=0.5")
+    rb, rk = codegen.compile_runtime(bank), codegen.compile_rows(bank)
+    M = rb.cf[-1]
+    ol, oh = np.full(rb.npoly, 7.0), np.full(rb.npoly, 7.0)
+    out = np.full(2, 7.0)
+    for lo, hi in (([1.0, 0.5, 0.5, 0.5], [0.0, 0.5, 0.6, 0.6]),
+                   ([-math.inf, 0.5, 0.0, 0.0], [1.0, 0.5, 1.0, 1.0]),
+                   ([2 * M, 0.5, 0.0, 0.0], [3 * M, 0.5, 0.5, 0.5]),
+                   ([math.nan] * 4, [math.nan] * 4)):
+        lo, hi = np.array(lo), np.array(hi)
+        assert rb.box(lo, hi, rb.cf, ol, oh) == 1
+        assert rk.box(0, np.ascontiguousarray(np.column_stack([lo, hi])), rk.cf, out) == 1
+    assert np.all(ol == 7.0) and np.all(oh == 7.0) and np.all(out == 7.0)
+    assert rk.box(rk.npoly, np.zeros((4, 2)), rk.cf, out) == 1      # no such row
+    ok = np.array([0.1, 0.5, 0.2, 0.3]), np.array([0.2, 0.5, 0.3, 0.4])
+    assert rb.box(*ok, rb.cf, ol, oh) == 0 and np.all(ol <= oh)
