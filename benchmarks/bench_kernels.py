@@ -14,7 +14,11 @@ kernels, one thread each:
 * **compiled**: :func:`certify.codegen.compile_bank`, the generated
   straight-line rigorous kernel (outward rounded, enclosed constants);
 * **naive**: the same generated code with no rounding at all (plain float
-  intervals, ``rigorous=False``): NOT rigorous, the roofline reference.
+  intervals, ``rigorous=False``): NOT rigorous, the roofline reference;
+* **runtime, one box**: the kernel the box tests call
+  (:func:`certify.codegen.compile_runtime`: coefficients at run time, one
+  box per call through its first-class function pointer), in a loop that
+  copies each box in and each enclosure out.
 
 Boxes: ``--boxes`` random boxes of the bank's domain
 (:func:`certify.codegen.default_domain`), widths from a half to 2^-12 of it
@@ -111,6 +115,26 @@ def compile_times(space, sl):
         return out
 
 
+@numba.njit(cache=False)
+def _one_box_loop(kern, cf, L, H, OL, OH):
+    """The runtime kernel box by box, as a box test calls it (boxes copied in,
+    enclosures copied out); returns the boxes it refused (outside its fast path)."""
+    nv, n = L.shape
+    npoly = OL.shape[0]
+    vl, vh = np.empty(nv), np.empty(nv)
+    ol, oh = np.empty(npoly), np.empty(npoly)
+    refused = 0
+    for i in range(n):
+        for j in range(nv):
+            vl[j] = L[j, i]
+            vh[j] = H[j, i]
+        refused += kern(vl, vh, cf, ol, oh)
+        for k in range(npoly):
+            OL[k, i] = ol[k]
+            OH[k, i] = oh[k]
+    return refused
+
+
 def bench_bank(name, space, sl, n, repeat):
     bank = bank_of(space, sl)
     npoly = len(bank.offsets) - 1
@@ -119,6 +143,7 @@ def bench_bank(name, space, sl, n, repeat):
     gen_s = time.perf_counter() - t
     rig = codegen.compile_bank(bank)
     naive = codegen.compile_bank(bank, rigorous=False)
+    rt = codegen.compile_runtime(bank)
     L, H = codegen.sample_boxes(codegen.default_domain(bank.names), n, seed=777)
     OL = np.empty((npoly, n))
     OH = np.empty((npoly, n))
@@ -128,6 +153,7 @@ def bench_bank(name, space, sl, n, repeat):
                                                        bank.offsets, dmax, L, H, OL, OH),
         "compiled": lambda: rig.kernel(L, H, OL, OH),
         "naive": lambda: naive.kernel(L, H, OL, OH),
+        "runtime": lambda: _one_box_loop(rt.kernel, rt.cf, L, H, OL, OH),
     }
     # widths: compiled against interpreted on these boxes
     runs["interpreted"]()
@@ -160,6 +186,8 @@ def bench_bank(name, space, sl, n, repeat):
         "compiled_vs_interpreted": per_round("interpreted", "compiled"),
         "naive_vs_compiled": per_round("compiled", "naive"),
         "naive_vs_interpreted": per_round("interpreted", "naive"),
+        "runtime_vs_interpreted": per_round("interpreted", "runtime"),
+        "naive_vs_runtime": per_round("runtime", "naive"),
         "compiled_vs_interpreted_range": spread("interpreted", "compiled"),
         "naive_vs_compiled_range": spread("compiled", "naive"),
         "width_ratio_median": [float(np.nanmedian(ratio[k])) for k in range(npoly)],
@@ -180,8 +208,9 @@ def markdown(res) -> str:
            "Ratios: median over the rounds of the per-round ratio (its range over the "
            "rounds in brackets).", "",
            "| bank | polys (terms) | interpreted | compiled | naive (not rigorous) "
-           "| compiled / interpreted | naive / compiled | load (1, 5, 15 min) |",
-           "|---|---|---:|---:|---:|---:|---:|---|"]
+           "| compiled / interpreted | naive / compiled | runtime, one box | runtime / "
+           "interpreted | naive / runtime | load (1, 5, 15 min) |",
+           "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in res["banks"]:
         out.append(f"| {r['bank']} | {r['polynomials']} ({sum(r['terms'])}) "
                    f"| {r['rate']['interpreted']:.3g} | {r['rate']['compiled']:.3g} "
@@ -190,6 +219,8 @@ def markdown(res) -> str:
                    f"{r['compiled_vs_interpreted_range'][1]:.1f}) "
                    f"| x{r['naive_vs_compiled']:.2f} ({r['naive_vs_compiled_range'][0]:.2f}-"
                    f"{r['naive_vs_compiled_range'][1]:.2f}) "
+                   f"| {r['rate']['runtime']:.3g} | x{r['runtime_vs_interpreted']:.1f} "
+                   f"| x{r['naive_vs_runtime']:.1f} "
                    f"| {r['load_before']} / {r['load_after']} |")
     out += ["", "### Compile time (fresh processes)", "",
             "| bank | generation s | cold compile, rigorous s | cold compile, naive s "
@@ -213,9 +244,12 @@ def markdown(res) -> str:
     out += ["", "### Speed aims measured here", "",
             f"- rigorous within 3 times the naive kernel's box rate: met for "
             f"{len(within)} of {len(res['banks'])} banks ({', '.join(within) or 'none'}).",
-            f"- cold compile under 10 s per bank: {len(cold)} of {len(res['banks'])} banks, "
-            f"at the load averages shown (2 cores shared; Numba's type inference and "
-            f"lowering take most of it, LLVM under 1 s).",
+            (f"- cold compile under 10 s per bank: {len(cold)} of {len(res['banks'])} banks, "
+             f"at the load averages shown (2 cores shared; Numba's type inference and "
+             f"lowering take most of it, LLVM under 1 s)."
+             if all(r["compile"]["cold"]["rigorous_s"] == r["compile"]["cold"]["rigorous_s"]
+                    for r in res["banks"])
+             else "- cold compile: not measured in this run (--no-compile-times)."),
             "- the naive kernel rounds nothing; its enclosures can miss the exact value "
             "(tests/test_codegen.py shows the rigorous one does not), so its rate is a "
             "ceiling, not an alternative."]
@@ -223,6 +257,7 @@ def markdown(res) -> str:
 
 
 def main(argv=None):
+    """Run the benchmark; returns the markdown (``benchmarks/run.py`` calls it)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--boxes", type=int, default=200_000)
     ap.add_argument("--repeat", type=int, default=7)
@@ -253,6 +288,7 @@ def main(argv=None):
     with open(os.path.join(args.out, "kernels.json"), "w") as fh:
         json.dump(res, fh, indent=1)
     print(md)
+    return md
 
 
 if __name__ == "__main__":

@@ -33,12 +33,13 @@ def median_time(fn, runs):
     return statistics.median(ts), out
 
 
-def main():
+def main(argv=None):
+    """Run the benchmark; returns the markdown (``benchmarks/run.py`` calls it)."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results"),
                     help="folder for mechanisms.md (default benchmarks/results)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     depth, runs = (7, 2) if a.quick else (10, 5)
     rows = []
     rpr = pipeline(load("rpr2prr"))
@@ -63,6 +64,7 @@ def main():
     out = Path(a.out) / "mechanisms.md"
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

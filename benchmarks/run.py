@@ -35,6 +35,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, HERE)      # the companion benchmarks (kernels, mechanisms)
 
 from certify.algebra import (PolyBank, TRIG_VARS, kernel_polynomials,  # noqa: E402
                              workspace_form, workspace_polynomials)
@@ -347,6 +348,19 @@ def run(args):
                              "ours_boxes": inn + bnd + out, "ours_boundary": bnd,
                              "codac": cd})
         res["codac"] = rows
+    # the two companion benchmarks, so that one command runs the whole suite: the
+    # polynomial kernels (interpreted, compiled, naive, the box tests' runtime
+    # kernel) and the maps of the mechanisms given by their equations (3-RPR
+    # slice, five-bar); each writes its own kernels.md / mechanisms.md
+    if want("kernels"):
+        import bench_kernels
+        res["kernels_md"] = bench_kernels.main(
+            ["--out", args.out] + (["--boxes", "20000", "--repeat", "5", "--no-compile-times"]
+                                   if args.quick else []))
+    if want("mechanisms"):
+        import bench_mechanisms
+        res["mechanisms_md"] = bench_mechanisms.main(
+            ["--out", args.out] + (["--quick"] if args.quick else []))
     return res
 
 
@@ -460,6 +474,12 @@ def markdown(res) -> str:
                      f"({r['ours_level']}, {r['ours_max_width']:.2e}) | {r['ours_boxes']} "
                      f"({r['ours_boundary']}) | {sp} |")
         L.append("")
+    if "kernels_md" in res:
+        L += ["", "## Polynomial kernels (benchmarks/bench_kernels.py, same run)", "",
+              res["kernels_md"]]
+    if "mechanisms_md" in res:
+        L += ["", "## Mechanisms given by their equations (benchmarks/bench_mechanisms.py, "
+              "same run)", "", res["mechanisms_md"]]
     return "\n".join(L)
 
 
@@ -468,7 +488,7 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="small depths (a smoke run)")
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--only", help="comma-separated sections: slices,3d,baselines,certify,"
-                   "analysis,threads,startup,codac")
+                   "analysis,threads,startup,codac,kernels,mechanisms")
     p.add_argument("--out", default=os.path.join(HERE, "results"))
     args = p.parse_args(argv)
     res = run(args)
