@@ -381,19 +381,15 @@ def test_rounding_intrinsics_are_the_interval_primitive():
 
 
 # --- runtime-coefficient kernels (the box tests' kernels) ---------------------------
-@pytest.mark.parametrize("name", list(BANKS))
-def test_runtime_kernel_contains_exact_values(name, rng):
-    # the kernel the box tests call: exact values inside, the interpreter's width
-    space, sl, _ = BANKS[name]
-    bank = _bank(space, sl)
-    rb = codegen.compile_runtime(bank)
+def _check_one_box_kernel(kern, bank, space, rng, n_random):
+    """Exact values inside a one-box kernel's enclosures (slice y = 1/2), never much
+    wider than the interpreter; returns the number of values checked."""
     polys, _ = _exact_polys(space)
-    lo, hi = special_boxes(bank, rng, n_random=40)
+    lo, hi = special_boxes(bank, rng, n_random=n_random)
     IL, IH = codegen.interpret(bank, lo, hi)
     checked = 0
     for i in range(lo.shape[0]):
-        ol, oh = rb.enclose(lo[i], hi[i])
-        # never much wider than the interpreter (the order is chosen on the pattern)
+        ol, oh = kern.enclose(lo[i], hi[i])
         w, wi = oh - ol, IH[i] - IL[i]
         fin = np.isfinite(wi)
         assert np.all(w[fin] <= FACTOR * wi[fin] + SLACK * np.abs(IH[i][fin]) + 1e-300)
@@ -403,9 +399,18 @@ def test_runtime_kernel_contains_exact_values(name, rng):
             args = [_fq(v) for v in p]
             args[1] = flint.fmpq(1, 2)
             for k, poly in enumerate(polys):
-                assert _contains(ol[k], oh[k], poly(*args)), (name, i, k, lo[i], hi[i])
+                assert _contains(ol[k], oh[k], poly(*args)), (i, k, lo[i], hi[i])
                 checked += 1
-    assert checked > 500
+    return checked
+
+
+@pytest.mark.parametrize("name", list(BANKS))
+def test_runtime_kernel_contains_exact_values(name, rng):
+    # the kernel the box tests call: exact values inside, about the interpreter's
+    # width (the order is chosen on the pattern)
+    space, sl, _ = BANKS[name]
+    bank = _bank(space, sl)
+    assert _check_one_box_kernel(codegen.compile_runtime(bank), bank, space, rng, 40) > 500
 
 
 def test_runtime_kernel_serves_every_geometry(rng):
@@ -451,24 +456,7 @@ def test_row_kernel_contains_exact_values(rng):
     bank = _bank(0, "y=0.5")
     rk = codegen.compile_rows(bank)
     assert rk.kind == "rows" and rk.npoly == len(bank.offsets) - 1
-    polys, _ = _exact_polys(0)
-    lo, hi = special_boxes(bank, rng, n_random=30)
-    IL, IH = codegen.interpret(bank, lo, hi)
-    checked = 0
-    for i in range(lo.shape[0]):
-        ol, oh = rk.enclose(lo[i], hi[i])
-        w, wi = oh - ol, IH[i] - IL[i]
-        fin = np.isfinite(wi)
-        assert np.all(w[fin] <= FACTOR * wi[fin] + SLACK * np.abs(IH[i][fin]) + 1e-300)
-        for p in _points(lo[i], hi[i], rng, extra=1):
-            if not np.all(np.isfinite(p)) or np.max(np.abs(p)) > 1e30:
-                continue
-            args = [_fq(v) for v in p]
-            args[1] = flint.fmpq(1, 2)
-            for k, poly in enumerate(polys):
-                assert _contains(ol[k], oh[k], poly(*args)), (i, k, lo[i], hi[i])
-                checked += 1
-    assert checked > 500
+    assert _check_one_box_kernel(rk, bank, 0, rng, 30) > 500
 
 
 def test_kernels_refuse_boxes_outside_their_fast_path():
