@@ -101,6 +101,27 @@ so a changed interpreter recompiles the fallback).
 intervals, the roofline reference of the benchmarks, never a proof (its
 :class:`CompiledBank` says ``rigorous=False``).
 
+Kernels with the coefficients at run time
+-----------------------------------------
+The box tests do not use the baked kernels: a baked kernel is one module per
+bank (4-8 s of compilation for each geometry and slice value), and a Numba
+function taking a kernel as an argument is compiled again for each kernel
+and not cached across processes. :func:`compile_runtime` and
+:func:`compile_rows` generate the same straight-line code with each
+coefficient's enclosure read from an array ``cf = [clo, chi, M]`` passed at
+run time: the emitter's branches on a constant's sign are taken on the sign
+class of the enclosure (:func:`sign_class`: a single float >= 0 or < 0,
+``lo >= 0``, ``hi <= 0``, either sign), which is part of the kernel's key
+with the exponents, so one kernel serves every bank of one pattern and
+classes (every geometry of a mechanism, every value of a slice) and the
+safe magnitude ``M`` is the bank's own. Each is exported as a cached
+``numba.cfunc``, whose Numba type is a first-class function type: the box
+tests (:func:`certify.boxes.box_kernels`, :func:`certify.fibre.bank_args`)
+take it as an argument and are compiled once for all kernels. A kernel
+returns 1, having written nothing, for a box outside its fast path; its
+caller then decides nothing on that box (a fallback to the interpreter
+inside the kernel cost 80 ns on every call, taken or not).
+
 Examples
 --------
 >>> import flint
