@@ -107,6 +107,12 @@ def box_kernels(bank, space: int):
     the box tests taking them are compiled once.
     """
     from .codegen import compile_runtime
+    # the scratch of a box test holds 8 enclosures and the space's variables
+    # (a kernel does no bounds check)
+    nv = 4 if space == WORKSPACE else 3
+    if len(bank.offsets) - 1 > 8 or len(bank.names) != nv:
+        raise ValueError(f"a box test's bank has at most 8 polynomials in {nv} variables, "
+                         f"got {len(bank.offsets) - 1} in {len(bank.names)}")
     v = compile_runtime(bank, rows=VALUE_ROWS[space])
     f = compile_runtime(bank)
     return (v.kernel, v.cf, f.kernel, f.cf)

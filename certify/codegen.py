@@ -661,15 +661,24 @@ def _abs_bound(bank):
 
 def safe_magnitude(bank) -> float:
     """The largest box end magnitude ``M`` the fast path takes (module notes):
-    ``2 C max(1, M)^D < 2^1021``; -1 when no box qualifies."""
+    ``4 max(C, 1) max(1, M)^D <= 2^1020``; -1 when no box qualifies.
+
+    ``max(C, 1)``: the powers and monomials are computed before any
+    coefficient multiplies them, so they must stay finite on their own
+    (``M'^D <= 2^1018``) however small the coefficients are; with ``C`` alone
+    a bank of tiny coefficients admitted boxes whose powers overflowed, and
+    an infinite end turned into a NaN that ``min`` / ``max`` dropped, giving a
+    finite enclosure that missed the value (found by review, tested).
+    """
     C, D = _abs_bound(bank)
     limit = 2.0 ** 1020
     if not C <= limit / 4:
         return -1.0
     if C == 0.0 or D == 0:
         return 2.0 ** 1000
-    # 2 C M^D <= 2^1020 with margin for the rounding of this bound itself
-    return max(1.0, math.exp((math.log(limit) - math.log(4 * C)) / D) * (1 - 1e-6))
+    # margin for the rounding of this bound itself
+    return min(2.0 ** 1000, max(1.0, math.exp((math.log(limit) - math.log(4 * max(C, 1.0)))
+                                              / D) * (1 - 1e-6)))
 
 
 def generate_source(bank, domain=None, rigorous=True, *, key=""):
@@ -884,7 +893,7 @@ def generate_runtime_source(bank, *, key=""):
     for k in range(npoly):
         terms = _terms(bank, k, runtime=True)
         if not terms:
-            outs.append(em.emit(("c", 0.0, 0.0)))
+            outs.append(("0.0", "0.0"))       # no constants in a runtime module
             forms.append("zero")
             continue
         node, name, _ = choose_form(terms, L, H)

@@ -478,3 +478,46 @@ def test_kernels_refuse_boxes_outside_their_fast_path():
     assert rk.box(rk.npoly, np.zeros((4, 2)), rk.cf, out) == 1      # no such row
     ok = np.array([0.1, 0.5, 0.2, 0.3]), np.array([0.2, 0.5, 0.3, 0.4])
     assert rb.box(*ok, rb.cf, ol, oh) == 0 and np.all(ol <= oh)
+
+
+def test_tiny_coefficients_do_not_admit_overflowing_boxes(rng):
+    # coefficients ~1e-250: the powers of a box end near the old safe magnitude
+    # overflowed before any coefficient multiplied them (a finite enclosure that
+    # missed the value); now such a box is refused or enclosed correctly
+    from fractions import Fraction as F
+    terms = [((3, 1), (-8.804296747759655e-251, 8.804296747759655e-251)),
+             ((1, 3), (9.852456181293966e-251, 9.852456181293966e-251)),
+             ((3, 4), (9.65139451468316e-251, 9.65139451468316e-251))]
+    ex = np.array([e for e, _ in terms], dtype=np.int64)
+    clo = np.array([c[0] for _, c in terms])
+    chi = np.array([c[1] for _, c in terms])
+    bank = PolyBank(("x", "y"), ex, clo, chi, (clo + chi) / 2, np.array([0, 3]), 4)
+    lo = np.array([-2.2418177544050722e+79, -5.393539001117211e+78])
+    hi = np.array([2.175884117282376e+79, 1.384983802649893e+78])
+    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank)):
+        ol, oh = kern.enclose(lo, hi)
+        for x in (lo[0], hi[0]):
+            for y in (lo[1], hi[1]):
+                v = sum(F(c[0]) * F(x) ** e[0] * F(y) ** e[1] for e, c in terms)
+                assert _contains(ol[0], oh[0], v)
+    # a linear bank of tiny coefficients: a safe magnitude, no overflow in computing it
+    one = PolyBank(("x",), np.array([[1]]), np.array([1e-300]), np.array([1e-300]),
+                   np.array([1e-300]), np.array([0, 1]), 1)
+    assert 1.0 <= codegen.safe_magnitude(one) <= 2.0 ** 1000
+
+
+def test_runtime_kernel_of_a_bank_with_an_empty_polynomial():
+    R = flint.fmpq_mpoly_ctx.get(("u", "w"), "lex")
+    u, w = R.gens()
+    bank = PolyBank.from_flint([u * w - 1, R.constant(0), u ** 2], ("u", "w"))
+    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank)):
+        ol, oh = kern.enclose(np.array([0.5, 1.0]), np.array([1.0, 2.0]))
+        assert ol[1] == 0.0 and oh[1] == 0.0
+        assert ol[0] <= -0.5 and 1.0 <= oh[0] and ol[2] <= 0.25 and 1.0 <= oh[2]
+
+
+def test_box_kernels_refuse_a_bank_the_scratch_cannot_hold():
+    from certify.boxes import box_kernels
+    bank = _bank(0, "y=0.5")
+    with pytest.raises(ValueError, match="at most 8 polynomials in 3 variables"):
+        box_kernels(bank, 1)          # a workspace bank for a joint box test
