@@ -106,6 +106,9 @@ def box_kernels(bank, space: int):
     polynomial pattern, so every geometry and slice value shares it, and
     the box tests taking them are compiled once.
     """
+    hit = _KB.get((id(bank), space))
+    if hit is not None and hit[0] is bank:
+        return hit[1]
     from .codegen import compile_runtime
     # the scratch of a box test holds 8 enclosures and the space's variables
     # (a kernel does no bounds check)
@@ -115,7 +118,17 @@ def box_kernels(bank, space: int):
                          f"got {len(bank.offsets) - 1} in {len(bank.names)}")
     v = compile_runtime(bank, rows=VALUE_ROWS[space])
     f = compile_runtime(bank)
-    return (v.kernel, v.cf, f.kernel, f.cf)
+    kb = (v.kernel, v.cf, f.kernel, f.cf)
+    # per bank object (the banks of slice_bank are cached objects): keying the
+    # kernels costs 0.4 ms, paid per call by leaf_signs on every level otherwise
+    if len(_KB) >= 64:
+        _KB.pop(next(iter(_KB)))
+    _KB[(id(bank), space)] = (bank, kb)
+    return kb
+
+
+#: box_kernels' results by bank object (the bank is held, so its id stays its own)
+_KB: dict = {}
 
 
 @jit
