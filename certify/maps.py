@@ -238,7 +238,8 @@ def box_signs(space, blo, bhi, mid, g, kb, work, fbk, fints, froles,
 
 
 @pjit
-def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, fbk, fints, froles, fowner, fdlo, fdhi, fbudget, out):
+def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, fbk, fints, froles,
+                fowner, fdlo, fdhi, fbudget, out):
     """Three proved signs of every leaf box (:func:`box_signs`)."""
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
