@@ -24,13 +24,14 @@ rejected alternative, a kernel per bank called as a global, would compile
 every box test again for each geometry and slice value (Numba caches a
 function taking a dispatcher per dispatcher, and not across processes).
 
-Tightening: the natural enclosure is tried first; when it straddles 0 the
+Tightening: the kernel's enclosure (each polynomial in the evaluation order
+the generator chose on sample boxes: power form or a sparse Horner scheme,
+:func:`certify.codegen.choose_form`) is tried first; when it straddles 0 the
 mean-value form ``P(m) + sum_i dP/dv_i(box) (v_i - m_i)`` with the exact
-gradient is intersected with it. The rejected alternative, Horner's scheme on
-the monomial list, is no tighter on these multivariate polynomials without a
-variable order chosen per box, and the mean-value form is what removes the
-clouds of undecided boxes around the cusps of S_C = 0 (boundary leaves then
-grow about x2 per level, as a curve allows).
+gradient is intersected with it. No evaluation order alone does what the
+mean-value form does: it removes the clouds of undecided boxes around the
+cusps of S_C = 0 (boundary leaves then grow about x2 per level, as a curve
+allows).
 """
 import numpy as np
 
