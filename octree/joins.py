@@ -257,6 +257,31 @@ def _connectors(adj, indptr, indices, key, cid, keys, hops):
     return mark, pairs
 
 
+def _connectors_per_key(adj, indptr, indices, key, cid, keys, hops):
+    """:func:`_connectors` for each key on its own, the keys on the threads of a
+    pool (the kernel releases the GIL), marks joined and pairs in key order.
+
+    Each key's searches mark their own paths in full: with one set of marks
+    for all keys, ``_trace`` stopped at a row an earlier key had marked and
+    left the rest of a later key's path unmarked (a gap in its connectors:
+    a join possibly not proved, never a false one).
+    """
+    if keys.size <= 1:
+        return _connectors(adj, indptr, indices, key, cid, keys, hops)
+    from concurrent.futures import ThreadPoolExecutor
+
+    import numba
+
+    def one(j):
+        return _connectors(adj, indptr, indices, key, cid, keys[j:j + 1], hops)
+    with ThreadPoolExecutor(max_workers=max(1, numba.get_num_threads())) as pool:
+        res = list(pool.map(one, range(keys.size)))
+    mark = res[0][0].copy()
+    for m, _ in res[1:]:
+        mark |= m
+    return mark, np.concatenate([p for _, p in res]).astype(np.int64).reshape(-1, 2)
+
+
 def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
     """(unproved rows, connector marks, pairs that met) of a leaf set."""
     sorted_keys, order = index
@@ -273,7 +298,7 @@ def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
     empty = np.zeros(0, dtype=np.int64)
     indptr, indices = _reverse(adj) if symmetric else (empty, empty)
     keys = np.unique(key[key >= 0])
-    mark, pairs = _connectors(adj, indptr, indices, key, cid, keys, hops)
+    mark, pairs = _connectors_per_key(adj, indptr, indices, key, cid, keys, hops)
     # a connector's unproved neighbours too: a tube around the paths, since
     # the chain of finer leaves need not follow the coarse path
     tube = mark.copy()
