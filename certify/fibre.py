@@ -245,20 +245,18 @@ def _row(roles, owner, var, role):
 ROW_KERNEL_TERMS = 160
 
 
-def bank_args(bank, compiled: bool | None = None):
+def bank_args(bank):
     """``bk``, a bank as the kernels of this module take it.
 
     ``(exps, clo, chi, offsets, dmax, coef)``, interpreted (a power table
     per box, then a term loop), or the same followed by ``(row, cf)``, its
     compiled row kernel and coefficients (:func:`certify.codegen.compile_rows`).
     The kernels dispatch on the length of the tuple at compile time
-    (:func:`_prepare`, :func:`_value`). ``compiled=None``: compiled when the
-    bank has at most :data:`ROW_KERNEL_TERMS` terms.
+    (:func:`_prepare`, :func:`_value`). Compiled when the bank has at most
+    :data:`ROW_KERNEL_TERMS` terms.
     """
     base = (bank.exps, bank.clo, bank.chi, bank.offsets, max(int(bank.dmax), 1), bank.coef)
-    if compiled is None:
-        compiled = int(bank.offsets[-1]) <= ROW_KERNEL_TERMS
-    if not compiled:
+    if int(bank.offsets[-1]) > ROW_KERNEL_TERMS:
         return base
     from .codegen import compile_rows
     rk = compile_rows(bank)

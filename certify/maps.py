@@ -218,12 +218,10 @@ def _disc_changes(blo, bhi, g, kb, work):
 
 @jit
 def fibre_scratch(froles, fints, fdmax):
-    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi); the
-    power tables have room for the box's and the midpoint's
-    (:func:`certify.fibre.centred_form`)."""
+    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi)."""
     nv = froles.shape[0]
     return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
-            np.empty((2 * nv, fdmax + 1)), np.empty((2 * nv, fdmax + 1)))
+            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)))
 
 
 @jit

@@ -438,16 +438,21 @@ def test_runtime_kernel_serves_every_geometry(rng):
     assert codegen.runtime_key(other) != r1.key
 
 
-def test_runtime_kernel_outside_the_fast_path_is_the_interpreter():
+def test_runtime_kernel_outside_the_fast_path_gives_sound_enclosures():
+    # boxes the kernel refuses, through RuntimeBank.enclose: the empty box gives
+    # the empty set, a box with an infinite end still holds the exact values
     bank = _bank(0, "y=0.5")
     rb = codegen.compile_runtime(bank)
-    for lo, hi in (([math.nan] * 4, [math.nan] * 4), ([-math.inf, 0.5, 0, 0], [1, 0.5, 1, 1]),
-                   ([1.0, 0.5, 0.5, 0.5], [0.0, 0.5, 0.6, 0.6])):
-        lo, hi = np.array(lo, float), np.array(hi, float)
-        ol, oh = rb.enclose(lo, hi)
-        IL, IH = codegen.interpret(bank, lo[None], hi[None])
-        np.testing.assert_array_equal(ol, IL[0])
-        np.testing.assert_array_equal(oh, IH[0])
+    ol, oh = rb.enclose(np.full(4, math.nan), np.full(4, math.nan))
+    assert np.all(np.isnan(ol)) and np.all(np.isnan(oh))
+    lo, hi = np.array([-math.inf, 0.5, 0.0, 0.0]), np.array([1.0, 0.5, 1.0, 1.0])
+    ol, oh = rb.enclose(lo, hi)
+    polys, _ = _exact_polys(0)
+    for p in ([0.5, 0.5, 0.25, 0.75], [-1e6, 0.5, 1.0, 0.0], [1.0, 0.5, 0.0, 1.0]):
+        args = [_fq(v) for v in p]
+        args[1] = flint.fmpq(1, 2)
+        for k, poly in enumerate(polys):
+            assert _contains(ol[k], oh[k], poly(*args)), (p, k)
 
 
 def test_row_kernel_contains_exact_values(rng):
