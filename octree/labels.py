@@ -118,13 +118,16 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, frol
 
 @pjit
 def _centre_codes(coords, level, lo, hi, axes, fixed, space, g, out):
-    """Label code of the centre of every box."""
-    for i in prange(coords.shape[0]):
+    """Label code of the centre of every box (parallel over blocks of boxes,
+    the bounds' scratch allocated once per block, not per box)."""
+    n = coords.shape[0]
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
-        _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-        out[i] = _point_code(space, c, g)
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
+            out[i] = _point_code(space, c, g)
 
 
 @jit
@@ -158,18 +161,20 @@ def _sample(coords, level, lo, hi, axes, fixed, space, g, seen):
     corner exactly on a singular curve does not decide the label.
     """
     n = axes.shape[0]
-    for i in prange(coords.shape[0]):
+    nb = coords.shape[0]
+    for blk in prange((nb + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
         p = np.empty(3)
-        _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-        seen[i, :] = -1
-        seen[i, 0] = _point_code(space, c, g)
-        m = 1
-        for k in range(2 ** n):
-            corner(c, blo, bhi, axes, k, p)
-            m = add_distinct(seen[i], m, _point_code(space, p, g))
+        for i in range(blk * BLOCK, min(nb, (blk + 1) * BLOCK)):
+            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
+            seen[i, :] = -1
+            seen[i, 0] = _point_code(space, c, g)
+            m = 1
+            for k in range(2 ** n):
+                corner(c, blo, bhi, axes, k, p)
+                m = add_distinct(seen[i], m, _point_code(space, p, g))
 
 
 @pjit

@@ -99,20 +99,40 @@ def _jac_b(rho1, a2, a3, g):
 
 
 @jit
+def _det_a_cs(x, y, c, s, g):
+    """det A of eq. (10) at a pose given by ``cos phi`` and ``sin phi``.
+
+    The cofactor expansion of :func:`_det3` on :func:`_jac_a`'s entries with
+    its zero terms dropped (A has five zeros; each dropped term is an exact 0
+    and ``-(-1) u`` is exact), so it is the same float as ``_det3(_jac_a(...))``
+    without the 3x3 array the hot loops would allocate at every point.
+    """
+    a, b = g[2], g[3]
+    m20 = 2.0 * (x - a * c)
+    m21 = 2.0 * (y - a * s)
+    m22 = m20 * a * s - m21 * a * c
+    return -m22 - (b * s) * m20
+
+
+@jit
 def _det_a(x, y, phi, g):
-    return _det3(_jac_a(x, y, phi, g))
+    return _det_a_cs(x, y, math.cos(phi), math.sin(phi), g)
 
 
 # --- direct kinematics -----------------------------------------------------
 @jit
+def _dkp_trig_ky(k, y, rho1_sq, g):
+    """:func:`_dkp_trig` from ``k = l3 cos alpha3``, ``y = l2 sin alpha2`` and rho1^2."""
+    a, b = g[2], g[3]
+    c = a + b
+    return (k * k + y * y - rho1_sq + 0.5 * (c * c + a * a),
+            -2.0 * k * c, -2.0 * y * a, 0.5 * (c * c - a * a), 0.0)
+
+
+@jit
 def _dkp_trig(rho1, a2, a3, g):
     """f(phi) = A0 + A1 cos phi + B1 sin phi + A2 cos 2phi + B2 sin 2phi."""
-    l2, l3, a, b = g[0], g[1], g[2], g[3]
-    y = l2 * math.sin(a2)
-    k = l3 * math.cos(a3)
-    c = a + b
-    return (k * k + y * y - rho1 * rho1 + 0.5 * (c * c + a * a),
-            -2.0 * k * c, -2.0 * y * a, 0.5 * (c * c - a * a), 0.0)
+    return _dkp_trig_ky(g[1] * math.cos(a3), g[0] * math.sin(a2), rho1 * rho1, g)
 
 
 @jit
@@ -128,13 +148,11 @@ def _trig_df(t, phi):
 
 
 @jit
-def _rotated_quartic(t, phi0):
-    """Quartic in tan((phi - phi0)/2) of a degree-2 trigonometric polynomial.
+def _rotate(t, c1, s1, c2, s2):
+    """Quartic in tan((phi - phi0)/2) of ``t``, from cos/sin of phi0 and 2 phi0.
 
     Returns coefficients (q4, q3, q2, q1, q0); ``q4 = f(phi0 + pi)``.
     """
-    c1, s1 = math.cos(phi0), math.sin(phi0)
-    c2, s2 = math.cos(2.0 * phi0), math.sin(2.0 * phi0)
     a0 = t[0]
     a1 = t[1] * c1 + t[2] * s1
     b1 = -t[1] * s1 + t[2] * c1
@@ -142,6 +160,16 @@ def _rotated_quartic(t, phi0):
     b2 = -t[3] * s2 + t[4] * c2
     return (a0 - a1 + a2, 2.0 * b1 - 4.0 * b2, 2.0 * a0 - 6.0 * a2,
             2.0 * b1 + 4.0 * b2, a0 + a1 + a2)
+
+
+@jit
+def _rotated_quartic(t, phi0):
+    """Quartic in tan((phi - phi0)/2) of a degree-2 trigonometric polynomial.
+
+    Returns coefficients (q4, q3, q2, q1, q0); ``q4 = f(phi0 + pi)``.
+    """
+    return _rotate(t, math.cos(phi0), math.sin(phi0), math.cos(2.0 * phi0),
+                   math.sin(2.0 * phi0))
 
 
 @jit
@@ -169,23 +197,42 @@ def _quartic_real_count(q):
     return 0
 
 
+# The eight rotations phi0 = -pi + k pi/4 that _best_phi0 chooses from, with
+# cos and sin of phi0 + pi, 2 (phi0 + pi), phi0 and 2 phi0 (columns 0-7),
+# computed once: a count then needs no trigonometric call (it made 40 of them,
+# most of a label's time), and the floats are those math.cos/math.sin give at
+# run time (the same libm), so the chosen rotation and the quartic are unchanged.
+_ROTATIONS = np.array([-math.pi + k * (math.pi / 4.0) for k in range(8)])
+_ROT_TRIG = np.array([[math.cos(p + math.pi), math.sin(p + math.pi),
+                       math.cos(2.0 * (p + math.pi)), math.sin(2.0 * (p + math.pi)),
+                       math.cos(p), math.sin(p), math.cos(2.0 * p), math.sin(2.0 * p)]
+                      for p in _ROTATIONS])
+
+
 @jit
-def _best_phi0(t):
-    best = 0.0
+def _best_rotation(t):
+    """Index k of the rotation maximising ``|f(phi0 + pi)|`` (the quartic's lead)."""
+    best = 0
     val = -1.0
     for k in range(8):
-        p0 = -math.pi + k * (math.pi / 4.0)
-        v = abs(_trig_f(t, p0 + math.pi))
+        v = abs(t[0] + t[1] * _ROT_TRIG[k, 0] + t[2] * _ROT_TRIG[k, 1]
+                + t[3] * _ROT_TRIG[k, 2] + t[4] * _ROT_TRIG[k, 3])
         if v > val:
             val = v
-            best = p0
+            best = k
     return best
+
+
+@jit
+def _best_phi0(t):
+    return _ROTATIONS[_best_rotation(t)]
 
 
 @jit
 def _dkp_count(t):
     """Real DKP solutions of the trigonometric form ``t``."""
-    q = _rotated_quartic(t, _best_phi0(t))
+    k = _best_rotation(t)
+    q = _rotate(t, _ROT_TRIG[k, 4], _ROT_TRIG[k, 5], _ROT_TRIG[k, 6], _ROT_TRIG[k, 7])
     return _quartic_real_count(q)
 
 
@@ -260,11 +307,15 @@ def _ws_fields_count(x, y, phi, g):
     simple roots of f alternate in the sign of f'. The maps use this form;
     :func:`_ws_fields` solves for the roots and is the reference.
     """
-    if not _reachable(x, y, phi, g):
+    l2, l3, a, b = g[0], g[1], g[2], g[3]
+    c, s = math.cos(phi), math.sin(phi)
+    k = x + b * c                     # l3 cos alpha3 (eq. 1), no acos/cos round trip
+    if not (abs(y) < l2 and abs(k) < l3):
         return 0, 0, 0, 0
-    sp = 1 if _det_a(x, y, phi, g) > 0.0 else -1
-    rho1, a2, a3 = _ik(x, y, phi, g, 1, 1)
-    n = _dkp_count(_dkp_trig(rho1, a2, a3, g))
+    sp = 1 if _det_a_cs(x, y, c, s, g) > 0.0 else -1
+    dx = x - a * c
+    dy = y - a * s
+    n = _dkp_count(_dkp_trig_ky(k, y, dx * dx + dy * dy, g))
     return 1, sp, n, n // 2
 
 

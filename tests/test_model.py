@@ -144,6 +144,32 @@ def test_det_a_signs_alternate_among_dkp_solutions(rng, paper):
     assert np.array_equal(fj["dkp_pos"] + fj["dkp_neg"], fj["dkp"])
 
 
+def test_label_fast_path_is_the_same_float_as_the_trigonometric_one(rng, paper):
+    # the label step's tables and closed forms (octree.model._ROT_TRIG, _det_a_cs,
+    # _dkp_trig_ky) must give the floats of the forms they replace
+    from octree import model as m
+    g = paper.as_array()
+    X = random_poses(rng, 2000, paper)
+    for x, y, phi in X:
+        assert m._det_a_cs(x, y, np.cos(phi), np.sin(phi), g) == m._det3(m._jac_a(x, y, phi, g))
+        t = m._dkp_trig(*m._ik(x, y, phi, g, 1, 1), g)
+        k = m._best_rotation(t)
+        assert m._best_phi0(t) == -np.pi + k * (np.pi / 4.0)
+        row = m._ROT_TRIG[k]
+        assert m._rotate(t, *row[4:]) == m._rotated_quartic(t, m._best_phi0(t))
+        assert abs(t[0] + t[1] * row[0] + t[2] * row[1] + t[3] * row[2]) == abs(
+            m._trig_f(t, m._best_phi0(t) + np.pi))
+    # a pose's DKP form straight from (x, y, phi) equals the one through the IK
+    x, y, phi = X.T
+    k = x + paper.b * np.cos(phi)
+    r2 = (x - paper.a * np.cos(phi)) ** 2 + (y - paper.a * np.sin(phi)) ** 2
+    q, _ = ik(X, geom=paper)
+    for i in range(len(X)):
+        a = np.array(m._dkp_trig_ky(k[i], y[i], r2[i], g))
+        b = np.array(m._dkp_trig(*q[i], g))
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
 @pytest.mark.parametrize("bad", [(3, 3, 1, 0), (3, -1, 1, 1), (3, 3, float("nan"), 1),
                                  (3, float("inf"), 1, 1), ("x", 3, 1, 1)])
 def test_bad_geometry_is_refused(bad):
