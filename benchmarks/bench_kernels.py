@@ -15,10 +15,13 @@ kernels, one thread each:
   straight-line rigorous kernel (outward rounded, enclosed constants);
 * **naive**: the same generated code with no rounding at all (plain float
   intervals, ``rigorous=False``): NOT rigorous, the roofline reference;
-* **runtime, one box**: the kernel the box tests call
-  (:func:`certify.codegen.compile_runtime`: coefficients at run time, one
-  box per call through its first-class function pointer), in a loop that
-  copies each box in and each enclosure out.
+* **runtime, one box**: :func:`certify.codegen.compile_runtime`
+  (coefficients at run time, one box per call through its first-class
+  function pointer), in a loop that copies each box in and each enclosure
+  out: what the box tests called before their blocks;
+* **runtime, block**: the kernel the box tests call
+  (:func:`certify.codegen.compile_block`: coefficients at run time, the
+  same code in loops over the boxes, structure of arrays).
 
 Boxes: ``--boxes`` random boxes of the bank's domain
 (:func:`certify.codegen.default_domain`), widths from a half to 2^-12 of it
@@ -144,6 +147,7 @@ def bench_bank(name, space, sl, n, repeat):
     rig = codegen.compile_bank(bank)
     naive = codegen.compile_bank(bank, rigorous=False)
     rt = codegen.compile_runtime(bank)
+    rb = codegen.compile_block(bank)
     L, H = codegen.sample_boxes(codegen.default_domain(bank.names), n, seed=777)
     OL = np.empty((npoly, n))
     OH = np.empty((npoly, n))
@@ -154,6 +158,7 @@ def bench_bank(name, space, sl, n, repeat):
         "compiled": lambda: rig.kernel(L, H, OL, OH),
         "naive": lambda: naive.kernel(L, H, OL, OH),
         "runtime": lambda: _one_box_loop(rt.kernel, rt.cf, L, H, OL, OH),
+        "block": lambda: rb.box(L, H, n, rb.cf, OL, OH),
     }
     # widths: compiled against interpreted on these boxes
     runs["interpreted"]()
@@ -188,6 +193,9 @@ def bench_bank(name, space, sl, n, repeat):
         "naive_vs_interpreted": per_round("interpreted", "naive"),
         "runtime_vs_interpreted": per_round("interpreted", "runtime"),
         "naive_vs_runtime": per_round("runtime", "naive"),
+        "block_vs_runtime": per_round("runtime", "block"),
+        "naive_vs_block": per_round("block", "naive"),
+        "naive_vs_block_range": spread("block", "naive"),
         "compiled_vs_interpreted_range": spread("interpreted", "compiled"),
         "naive_vs_compiled_range": spread("compiled", "naive"),
         "width_ratio_median": [float(np.nanmedian(ratio[k])) for k in range(npoly)],
@@ -209,8 +217,9 @@ def markdown(res) -> str:
            "rounds in brackets).", "",
            "| bank | polys (terms) | interpreted | compiled | naive (not rigorous) "
            "| compiled / interpreted | naive / compiled | runtime, one box | runtime / "
-           "interpreted | naive / runtime | load (1, 5, 15 min) |",
-           "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+           "interpreted | naive / runtime | runtime, block | block / one box "
+           "| naive / block | load (1, 5, 15 min) |",
+           "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in res["banks"]:
         out.append(f"| {r['bank']} | {r['polynomials']} ({sum(r['terms'])}) "
                    f"| {r['rate']['interpreted']:.3g} | {r['rate']['compiled']:.3g} "
@@ -221,6 +230,9 @@ def markdown(res) -> str:
                    f"{r['naive_vs_compiled_range'][1]:.2f}) "
                    f"| {r['rate']['runtime']:.3g} | x{r['runtime_vs_interpreted']:.1f} "
                    f"| x{r['naive_vs_runtime']:.1f} "
+                   f"| {r['rate']['block']:.3g} | x{r['block_vs_runtime']:.1f} "
+                   f"| x{r['naive_vs_block']:.2f} ({r['naive_vs_block_range'][0]:.2f}-"
+                   f"{r['naive_vs_block_range'][1]:.2f}) "
                    f"| {r['load_before']} / {r['load_after']} |")
     out += ["", "### Compile time (fresh processes)", "",
             "| bank | generation s | cold compile, rigorous s | cold compile, naive s "
@@ -240,10 +252,13 @@ def markdown(res) -> str:
             "the power form below. Widths below 1 are tighter than the interpreter."]
     # the project's speed aims that this benchmark measures, read off the numbers above
     within = [r["bank"] for r in res["banks"] if r["naive_vs_compiled"] <= 3.0]
+    within_b = [r["bank"] for r in res["banks"] if r["naive_vs_block"] <= 3.0]
     cold = [r for r in res["banks"] if r["compile"]["cold"]["rigorous_s"] < 10.0]
     out += ["", "### Speed aims measured here", "",
             f"- rigorous within 3 times the naive kernel's box rate: met for "
-            f"{len(within)} of {len(res['banks'])} banks ({', '.join(within) or 'none'}).",
+            f"{len(within)} of {len(res['banks'])} banks ({', '.join(within) or 'none'}) by the "
+            f"baked kernel; by the block kernel the box tests call, {len(within_b)} of "
+            f"{len(res['banks'])} ({', '.join(within_b) or 'none'}).",
             (f"- cold compile under 10 s per bank: {len(cold)} of {len(res['banks'])} banks, "
              f"at the load averages shown (2 cores shared; Numba's type inference and "
              f"lowering take most of it, LLVM under 1 s)."

@@ -992,9 +992,91 @@ def generate_row_source(bank, *, key=""):
     return "\n".join(src) + "\n"
 
 
+def generate_block_source(bank, *, key=""):
+    """The module of a block kernel (see :func:`compile_block`): the statements
+    of :func:`generate_runtime_source`, each polynomial in the same order, in
+    loops over a block of boxes in structure-of-arrays layout.
+
+    The polynomials share a loop while it touches at most
+    :data:`LOOP_ARRAYS` arrays, the box's ``2 nv`` and two per polynomial
+    (LLVM vectorises such a loop and left one over the 24 arrays of a whole
+    workspace bank scalar, as for the baked kernels), each loop with its own
+    common subexpressions: the floats are those of the
+    one-box kernel (an expression's value does not depend on where it is
+    computed). The fast path's test is a select, not a branch (a branch per
+    box kept LLVM from vectorising): a box outside it gets ``(-inf, inf)``,
+    which decides nothing.
+    """
+    nv = len(bank.names)
+    npoly = len(bank.offsets) - 1
+    nt = int(bank.offsets[-1])
+    L, H = sample_boxes(default_domain(bank.names))
+    nodes, forms = [], []
+    for k in range(npoly):
+        terms = _terms(bank, k, runtime=True)
+        if not terms:
+            nodes.append(None)
+            forms.append("zero")
+            continue
+        node, name, _ = choose_form(terms, L, H)
+        nodes.append(node)
+        forms.append(name)
+    # every loop reads all nv variables: the fast path's test is on the whole box,
+    # as in the one-box kernel (a loop testing only its own variables would give a
+    # constant row a value on a box the other rows refuse: sound, but two meanings
+    # of "refused")
+    per_loop = max(1, (LOOP_ARRAYS - 2 * nv) // 2)
+    groups = [list(range(a, min(npoly, a + per_loop))) for a in range(0, npoly, per_loop)]
+    src = _runtime_module_head(key, [
+        f"Block kernel: bank variables {bank.names}, {npoly} polynomials, {nt} terms,",
+        "rigorous (outward rounded), over m boxes L[:, i], H[:, i] (structure of",
+        "arrays); the coefficients' enclosures come at run time (cf = [clo, chi, M]),",
+        "their sign classes fixed here (certify.codegen.sign_class).",
+        "Evaluation orders: " + "; ".join(f"{k}: {f}" for k, f in enumerate(forms)) + "."],
+        nv, npoly, nt) + [
+        "_M2 = _t.float64[:, ::1]",
+        "#: the signature of every block kernel: (L, H, m, cf, OL, OH) -> 0",
+        "SIGNATURE = _t.int64(_M2, _M2, _t.int64, _t.float64[::1], _M2, _M2)",
+        "_INF = float('inf')",
+        "",
+        "",
+        "def _block(L, H, m, cf, OL, OH):",
+        '    """Enclosures OL[k, i], OH[k, i] of every polynomial over the boxes',
+        "    i < m; (-inf, inf) for a box outside the fast path's preconditions.",
+        '    """',
+        "    mag = cf[2 * NT]",
+    ]
+    runtime = set()
+    loops = []
+    for rows_k in groups:
+        em = _Emitter(nv, True)
+        res = [em.emit(nodes[k]) if nodes[k] is not None else ("0.0", "0.0") for k in rows_k]
+        runtime |= em.runtime
+        loops.append((rows_k, em.lines, res))
+    for i in sorted(runtime):
+        src.append(f"    cl{i} = cf[{i}]")
+        src.append(f"    ch{i} = cf[{nt + i}]")
+    for rows_k, lines, res in loops:
+        vs = range(nv)
+        src.append(f"    for i in range(m):      # polynomials {rows_k}")
+        for j in vs:
+            src.append(f"        l{j} = L[{j}, i]")
+            src.append(f"        h{j} = H[{j}, i]")
+        guard = " & ".join(f"(abs(l{j}) <= mag) & (abs(h{j}) <= mag) & (l{j} <= h{j})"
+                           for j in vs) or "True"
+        src.append(f"        ok = {guard}")
+        src += ["        " + ln for ln in lines]
+        for k, (lo, hi) in zip(rows_k, res):
+            src.append(f"        OL[{k}, i] = {lo} if ok else -_INF")
+            src.append(f"        OH[{k}, i] = {hi} if ok else _INF")
+    src.append("    return 0")
+    src += _runtime_module_tail("_block", "enclose_block", "the block kernel")
+    return "\n".join(src) + "\n"
+
+
 def runtime_key(bank, kind: str = "runtime") -> str:
     """SHA-256 (hex, 24 digits) of what a runtime kernel depends on: its kind
-    (``"runtime"`` or ``"rows"``), names, exponents, offsets, the coefficients'
+    (``"runtime"``, ``"rows"`` or ``"block"``), names, exponents, offsets, the coefficients'
     sign classes, the generator."""
     h = hashlib.sha256()
     for part in (kind, repr(bank.names), numba.__version__, sys.version,
@@ -1033,8 +1115,9 @@ class RuntimeBank:
         This bank's coefficient enclosures and safe magnitude
         (:func:`coefficients`).
     kind : str
-        ``"runtime"`` (every polynomial per call, :func:`compile_runtime`) or
-        ``"rows"`` (one polynomial per call, :func:`compile_rows`).
+        ``"runtime"`` (every polynomial per call, :func:`compile_runtime`),
+        ``"rows"`` (one polynomial per call, :func:`compile_rows`) or
+        ``"block"`` (every polynomial over a block of boxes, :func:`compile_block`).
     bank : certify.algebra.PolyBank
         The bank (:meth:`enclose` hands a box outside the fast path to the
         interpreter on it).
@@ -1057,6 +1140,13 @@ class RuntimeBank:
         lo = np.ascontiguousarray(lo, np.float64)
         hi = np.ascontiguousarray(hi, np.float64)
         ol, oh = np.empty(self.npoly), np.empty(self.npoly)
+        if self.kind == "block":
+            OL, OH = np.empty((self.npoly, 1)), np.empty((self.npoly, 1))
+            self.box(np.ascontiguousarray(lo[:, None]), np.ascontiguousarray(hi[:, None]), 1,
+                     self.cf, OL, OH)
+            if not np.isfinite(OL).all() or not np.isfinite(OH).all():
+                return self._interpret(lo, hi)
+            return OL[:, 0], OH[:, 0]
         if self.kind == "rows":
             V = np.ascontiguousarray(np.column_stack([lo, hi]))
             out = np.empty(2)
@@ -1107,6 +1197,26 @@ def compile_runtime(bank, /, *, rows=None) -> RuntimeBank:
         bank = sub_bank(bank, [int(k) for k in rows])
     return _compile_kind(bank, "runtime", generate_runtime_source,
                          lambda mod: mod.enclose_box)
+
+
+def compile_block(bank, /, *, rows=None) -> RuntimeBank:
+    """A block kernel of a bank: ``kernel(L, H, m, cf, OL, OH)`` encloses every
+    polynomial over the boxes ``L[:, i], H[:, i]``, ``i < m`` (C-order arrays
+    of nv and npoly rows), the coefficients at run time as in
+    :func:`compile_runtime`, each polynomial in the same evaluation order
+    (the same floats, box by box). For the box tests' blocks of boxes
+    (:func:`certify.boxes.ws_signs_block`): one call per block, vectorised.
+
+    Parameters
+    ----------
+    bank : certify.algebra.PolyBank
+    rows : sequence of int, optional
+        Only these polynomials (:func:`sub_bank`).
+    """
+    if rows is not None:
+        bank = sub_bank(bank, [int(k) for k in rows])
+    return _compile_kind(bank, "block", generate_block_source,
+                         lambda mod: mod.enclose_block)
 
 
 def _compile_kind(bank, kind, generate, box):

@@ -5,7 +5,7 @@ its attributes):
 
 1. :mod:`certify.boxes` proves signs over ``B`` with outward-rounded
    intervals: reachability and S_P, S_C (workspace), or the mode signs and
-   eq. (11) (joint); :func:`box_signs` adds the joint decisions of
+   eq. (11) (joint); :func:`box_signs_block` adds the joint decisions of
    :func:`jt_box_signs` (below).
 2. Where the DKP discriminant is proved non-zero on ``B`` (workspace: S_P and
    S_C both non-zero on a reachable box, since disc = const (1+T^2)^k S_P^2 S_C,
@@ -62,7 +62,8 @@ from scipy.sparse.csgraph import connected_components
 from . import exact, fibre as fb, intervals as ia
 from .adjacency import leaf_graph
 from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_bank, to_fmpq
-from .boxes import ANGLES, BLOCK, JOINT, WORKSPACE, box_kernels, jt_signs, scratch, ws_signs
+from .boxes import (ANGLES, BLOCK, JOINT, WORKSPACE, box_kernels, jt_signs, jt_signs_block,
+                    scratch, ws_signs, ws_signs_block)
 from .errors import InputError
 from .jit import jit, pjit
 from .labels import expected_codes, fields
@@ -178,9 +179,17 @@ def jt_box_signs(blo, bhi, mid, g, kb, work, fbk, fints, froles,
     :func:`fibre_scratch`.
     """
     s0, s1, s2 = jt_signs(blo, bhi, mid, g, kb, work)
+    return _jt_decide(s0, s1, s2, blo, bhi, g, kb, work, fbk, fints, froles, fowner, fdlo,
+                      fdhi, fbudget, fs)
+
+
+@jit
+def _jt_decide(s0, s1, s2, blo, bhi, g, kb, work, fbk, fints, froles, fowner, fdlo, fdhi,
+               fbudget, fs):
+    """The two decisions :func:`jt_box_signs` adds to :func:`certify.boxes.jt_signs`."""
     if s1 == 0:
         s1 = sin_open_sign((blo[2], bhi[2]))
-    if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, kb, work):
+    if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, kb, work, fs[4]):
         if fb.joint_box_fibre(fbk, fints, froles, fowner, fdlo, fdhi, fbudget, blo, bhi,
                               fs[0], fs[1], fs[2], fs[3]):
             s2 = FIBRE
@@ -188,15 +197,15 @@ def jt_box_signs(blo, bhi, mid, g, kb, work, fbk, fints, froles,
 
 
 @jit
-def _disc_changes(blo, bhi, g, kb, work):
+def _disc_changes(blo, bhi, g, kb, work, p):
     """Does eq. (11) take two proved signs at corners of the joint box?
 
     The count then differs between two points of the box (disc < 0 is two
     real DKP solutions, disc > 0 none or four) and the fibre test cannot
     pass: skipping it saves its budget on the boxes of a true boundary. An
-    order of work, never a proof (a box it skips is left undecided).
+    order of work, never a proof (a box it skips is left undecided). ``p``
+    is a scratch of 3.
     """
-    p = np.empty(3)
     pos = False
     neg = False
     for k in range(8):
@@ -218,41 +227,70 @@ def _disc_changes(blo, bhi, g, kb, work):
 
 @jit
 def fibre_scratch(froles, fints, fdmax):
-    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi)."""
+    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi, p),
+    ``p`` the corner of :func:`_disc_changes`."""
     nv = froles.shape[0]
     return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
-            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)))
+            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)), np.empty(3))
 
 
 @jit
-def box_signs(space, blo, bhi, mid, g, kb, work, fbk, fints, froles,
-              fowner, fdlo, fdhi, fbudget, fs):
-    """The three proved signs of a box: :func:`certify.boxes.ws_signs` for the
-    workspace, :func:`jt_box_signs` for the joint space."""
+def box_signs_block(space, BL, BH, BM, n, g, kb, work, fbk, fints, froles, fowner, fdlo,
+                    fdhi, fbudget, fs, blo, bhi, out):
+    """The three proved signs of boxes ``i < n`` (columns of ``BL``, ``BH``, the
+    centres ``BM``) into ``out[i]``: :func:`certify.boxes.ws_signs_block` for
+    the workspace; for the joint space :func:`certify.boxes.jt_signs_block`
+    and, box by box, the decisions of :func:`jt_box_signs` (``blo``, ``bhi``
+    scratch of 3). The one box test of the fast map and of the certifier."""
     if space == WORKSPACE:
-        return ws_signs(blo, bhi, mid, g, kb, work)
-    return jt_box_signs(blo, bhi, mid, g, kb, work, fbk, fints, froles,
-                        fowner, fdlo, fdhi, fbudget, fs)
+        ws_signs_block(BL, BH, BM, n, g, kb, work, out)
+        return
+    jt_signs_block(BL, BH, BM, n, g, kb, work, out)
+    for i in range(n):
+        if out[i, 1] != 0 and out[i, 2] != 0:
+            continue
+        for j in range(3):
+            blo[j] = BL[j, i]
+            bhi[j] = BH[j, i]
+        s = _jt_decide(out[i, 0], out[i, 1], out[i, 2], blo, bhi, g, kb, work, fbk, fints,
+                       froles, fowner, fdlo, fdhi, fbudget, fs)
+        out[i, 1] = s[1]
+        out[i, 2] = s[2]
+
+
+@jit
+def block_scratch():
+    """A block's boxes for :func:`box_signs_block`: (BL, BH, BM, blo, bhi, out)."""
+    return (np.empty((3, BLOCK)), np.empty((3, BLOCK)), np.empty((3, BLOCK)), np.empty(3),
+            np.empty(3), np.empty((BLOCK, 3), dtype=np.int64))
 
 
 @pjit
 def _leaf_signs(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, fbk, fints, froles,
                 fowner, fdlo, fdhi, fbudget, out):
-    """Three proved signs of every leaf box (:func:`box_signs`)."""
+    """Three proved signs of every leaf box (:func:`box_signs_block`)."""
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
+        BL, BH, BM, b1, b2, o = block_scratch()
         work = scratch(4 if space == WORKSPACE else 3)
         fs = fibre_scratch(froles, fints, fbk[4])
-        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-            s = box_signs(space, blo, bhi, mid, g, kb, work, fbk, fints,
-                          froles, fowner, fdlo, fdhi, fbudget, fs)
-            out[i, 0] = s[0]
-            out[i, 1] = s[1]
-            out[i, 2] = s[2]
+        a = blk * BLOCK
+        m = min(n, a + BLOCK) - a
+        for r in range(m):
+            _cert_box(coords, a + r, levels[a + r], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
+            for j in range(3):
+                BL[j, r] = blo[j]
+                BH[j, r] = bhi[j]
+                BM[j, r] = mid[j]
+        box_signs_block(space, BL, BH, BM, m, g, kb, work, fbk, fints, froles, fowner, fdlo,
+                        fdhi, fbudget, fs, b1, b2, o)
+        for r in range(m):
+            out[a + r, 0] = o[r, 0]
+            out[a + r, 1] = o[r, 1]
+            out[a + r, 2] = o[r, 2]
 
 
 @jit
@@ -278,7 +316,8 @@ def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, out):
     """
     n = axes.shape[0]
     k = 2 ** n + 1
-    for i in prange(coords.shape[0]):
+    nb = coords.shape[0]
+    for blk in prange((nb + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         mid = np.empty(3)
@@ -286,35 +325,36 @@ def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, out):
         phi = np.empty(3)
         seen = np.empty((k, 3), dtype=np.int64)
         work = scratch(4 if space == WORKSPACE else 3)
-        _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
-        out[i] = False
-        for p in range(k):
-            corner = (p - 1) if p > 0 else 2 ** n     # the centre first
-            for j in range(3):
-                plo[j] = blo[j]
-                phi[j] = bhi[j]
-            for d in range(n):
-                ax = axes[d]
-                if corner == 2 ** n:
-                    v = mid[ax]
-                elif (corner >> d) & 1:
-                    v = bhi[ax]
-                else:
-                    v = blo[ax]
-                plo[ax] = v
-                phi[ax] = v
-            s = _signs(space, plo, phi, plo, g, kb, work)
-            found = False
-            for q in range(p):
-                if _differ(space, s[0], s[1], s[2], seen[q, 0], seen[q, 1], seen[q, 2]):
-                    found = True
+        for i in range(blk * BLOCK, min(nb, (blk + 1) * BLOCK)):
+            _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
+            out[i] = False
+            for p in range(k):
+                corner = (p - 1) if p > 0 else 2 ** n     # the centre first
+                for j in range(3):
+                    plo[j] = blo[j]
+                    phi[j] = bhi[j]
+                for d in range(n):
+                    ax = axes[d]
+                    if corner == 2 ** n:
+                        v = mid[ax]
+                    elif (corner >> d) & 1:
+                        v = bhi[ax]
+                    else:
+                        v = blo[ax]
+                    plo[ax] = v
+                    phi[ax] = v
+                s = _signs(space, plo, phi, plo, g, kb, work)
+                found = False
+                for q in range(p):
+                    if _differ(space, s[0], s[1], s[2], seen[q, 0], seen[q, 1], seen[q, 2]):
+                        found = True
+                        break
+                if found:
+                    out[i] = True
                     break
-            if found:
-                out[i] = True
-                break
-            seen[p, 0] = s[0]
-            seen[p, 1] = s[1]
-            seen[p, 2] = s[2]
+                seen[p, 0] = s[0]
+                seen[p, 1] = s[1]
+                seen[p, 2] = s[2]
 
 
 # --- the certificate ---------------------------------------------------------------
@@ -411,7 +451,7 @@ def leaf_signs(m, levels=None, coords=None, widen=False, *, bank=None,
                fixed=None, fibre: bool = True) -> np.ndarray:
     """(L, 3) proved signs of the leaves of ``m`` (or of the given boxes).
 
-    The box test is :func:`box_signs`: a joint box's third sign is the sign of
+    The box test is :func:`box_signs_block`: a joint box's third sign is the sign of
     eq. (11), or :data:`FIBRE` where the fibre test proves the DKP count
     constant instead (``fibre=False``: the discriminant's sign only).
 

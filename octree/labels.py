@@ -44,7 +44,7 @@ from certify.boxes import BLOCK, JOINT, WORKSPACE, scratch
 from certify.geometry import Geometry
 from certify.jit import jit, pjit
 from certify.labels import jt_code, signs_bits, ws_code
-from certify.maps import box_signs, fibre_scratch
+from certify.maps import block_scratch, box_signs_block, fibre_scratch
 
 from .model import _jt_fields, _jt_fields_count, _points, _ws_fields, _ws_fields_count
 
@@ -100,20 +100,28 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, frol
     joint discriminant for the joint space (:func:`certify.boxes.box_kernels`
     of :func:`certify.algebra.kernel_polynomials`); ``fbk ... fbudget`` are the
     fibre test's kernels (:func:`certify.maps.fibre_kernels`). The box test is
-    the certifier's (:func:`certify.maps.box_signs`).
+    the certifier's (:func:`certify.maps.box_signs_block`).
     """
     n = coords.shape[0]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
+        BL, BH, BM, b1, b2, o = block_scratch()
         work = scratch(4 if space == WORKSPACE else 3)
         fs = fibre_scratch(froles, fints, fbk[4])
-        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-            s = box_signs(space, blo, bhi, c, g, kb, work, fbk, fints, froles, fowner, fdlo,
-                          fdhi, fbudget, fs)
-            proven[i] = signs_bits(space, s[0], s[1], s[2])
+        a = blk * BLOCK
+        m = min(n, a + BLOCK) - a
+        for r in range(m):
+            _box(coords, a + r, level, lo, hi, axes, fixed, blo, bhi, c)
+            for j in range(3):
+                BL[j, r] = blo[j]
+                BH[j, r] = bhi[j]
+                BM[j, r] = c[j]
+        box_signs_block(space, BL, BH, BM, m, g, kb, work, fbk, fints, froles, fowner, fdlo,
+                        fdhi, fbudget, fs, b1, b2, o)
+        for r in range(m):
+            proven[a + r] = signs_bits(space, o[r, 0], o[r, 1], o[r, 2])
 
 
 @pjit

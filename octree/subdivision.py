@@ -280,7 +280,7 @@ def box_test(region: Region, geom: Geometry):
 
     ``classify(boxes, level)`` gives the proven bits of each box
     (:func:`octree.labels._classify`: the certifier's box test,
-    :func:`certify.maps.box_signs`, with the fibre test of
+    :func:`certify.maps.box_signs_block`, with the fibre test of
     :func:`certify.maps.fibre_kernels` on joint boxes), ``label`` is
     :func:`label_leaves`, ``full`` the bits of a uniform box.
     """

@@ -317,3 +317,38 @@ def test_expected_codes_use_the_label_layout():
     unreachable = np.array([[-1, 0, 0]], dtype=np.int8)
     assert expected_codes(WORKSPACE, unreachable, np.array([-1], dtype=np.int8))[0] \
         == ws_code((0, 0, 0, 0)) == 0
+
+
+@pytest.mark.parametrize("space", [0, 1])
+def test_a_block_of_boxes_gets_each_box_own_signs(space, rng):
+    # the box tests pack the boxes still open to the left between their passes
+    # (certify.boxes.ws_signs_block / jt_signs_block): a box's signs must not
+    # depend on its neighbours in the block. Boxes of every kind side by side:
+    # unreachable, partly reachable, straddling, thin, one refused (NaN).
+    from certify.algebra import kernel_polynomials
+    from certify.boxes import (BLOCK, box_kernels, jt_signs, jt_signs_block, scratch,
+                               ws_signs, ws_signs_block)
+    g = Geometry()
+    kb = box_kernels(kernel_polynomials(g)[space], space)
+    sc = scratch(4 if space == 0 else 3)
+    n = BLOCK
+    if space == 0:
+        c = np.column_stack([rng.uniform(-4, 4, n), rng.uniform(-1.4, 1.4, n),
+                             rng.uniform(-np.pi, np.pi, n)])
+    else:
+        c = np.column_stack([rng.uniform(0, 4, n), rng.uniform(-np.pi, np.pi, n),
+                             rng.uniform(-np.pi, np.pi, n)])
+    w = 2.0 ** -rng.integers(0, 12, (n, 3)) * (rng.random((n, 3)) > 0.1)
+    BL, BH = np.ascontiguousarray((c - w).T), np.ascontiguousarray((c + w).T)
+    BL[:, 7] = np.nan
+    BM = np.ascontiguousarray(c.T)
+    out = np.full((n, 3), 9, dtype=np.int64)
+    (ws_signs_block if space == 0 else jt_signs_block)(BL, BH, BM, n, g.as_array(), kb, sc, out)
+    one = ws_signs if space == 0 else jt_signs
+    kinds = set()
+    for i in range(n):
+        s = one(BL[:, i].copy(), BH[:, i].copy(), BM[:, i].copy(), g.as_array(), kb, sc)
+        assert tuple(out[i]) == tuple(s), i
+        kinds.add(tuple(s))
+    assert len(kinds) >= 5        # the block held boxes of many outcomes
+    assert out[7, 2] == 0         # the refused box decides nothing

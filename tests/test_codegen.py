@@ -404,13 +404,41 @@ def _check_one_box_kernel(kern, bank, space, rng, n_random):
     return checked
 
 
+@pytest.mark.parametrize("compile_kind", [codegen.compile_runtime, codegen.compile_block])
 @pytest.mark.parametrize("name", list(BANKS))
-def test_runtime_kernel_contains_exact_values(name, rng):
-    # the kernel the box tests call: exact values inside, about the interpreter's
-    # width (the order is chosen on the pattern)
+def test_runtime_kernel_contains_exact_values(name, compile_kind, rng):
+    # the one-box kernel and the block kernel the box tests call: exact values
+    # inside, about the interpreter's width (the order is chosen on the pattern)
     space, sl, _ = BANKS[name]
     bank = _bank(space, sl)
-    assert _check_one_box_kernel(codegen.compile_runtime(bank), bank, space, rng, 40) > 500
+    assert _check_one_box_kernel(compile_kind(bank), bank, space, rng, 40) > 500
+
+
+@pytest.mark.parametrize("name", list(BANKS))
+def test_block_kernel_is_the_one_box_kernel_box_by_box(name, rng):
+    # the same floats box by box (same evaluation orders, loops split for
+    # vectorisation), and (-inf, inf) exactly where the one-box kernel refuses
+    space, sl, _ = BANKS[name]
+    bank = _bank(space, sl)
+    rt, rb = codegen.compile_runtime(bank), codegen.compile_block(bank)
+    assert rb.kind == "block" and rb.cf is not None and np.array_equal(rb.cf, rt.cf)
+    lo, hi = special_boxes(bank, rng, n_random=200)
+    lo = np.concatenate([lo, [[1.0] * rt.nv, [-math.inf] * rt.nv]])
+    hi = np.concatenate([hi, [[0.0] * rt.nv, [1.0] * rt.nv]])   # a reversed box, an infinite end
+    L, H = np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T)
+    n = L.shape[1]
+    OL, OH = np.full((rt.npoly, n + 1), 7.0), np.full((rt.npoly, n + 1), 7.0)
+    assert rb.box(L, H, n, rb.cf, OL, OH) == 0
+    assert np.all(OL[:, n] == 7.0) and np.all(OH[:, n] == 7.0)    # nothing past m
+    refused = 0
+    for i in range(n):
+        ol, oh = np.empty(rt.npoly), np.empty(rt.npoly)
+        if rt.box(lo[i].copy(), hi[i].copy(), rt.cf, ol, oh):
+            refused += 1
+            assert np.all(OL[:, i] == -math.inf) and np.all(OH[:, i] == math.inf), i
+        else:
+            assert np.array_equal(ol, OL[:, i]) and np.array_equal(oh, OH[:, i]), i
+    assert refused >= 2
 
 
 def test_runtime_kernel_serves_every_geometry(rng):
@@ -499,7 +527,8 @@ def test_tiny_coefficients_do_not_admit_overflowing_boxes(rng):
     bank = PolyBank(("x", "y"), ex, clo, chi, (clo + chi) / 2, np.array([0, 3]), 4)
     lo = np.array([-2.2418177544050722e+79, -5.393539001117211e+78])
     hi = np.array([2.175884117282376e+79, 1.384983802649893e+78])
-    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank)):
+    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank),
+                 codegen.compile_block(bank)):
         ol, oh = kern.enclose(lo, hi)
         for x in (lo[0], hi[0]):
             for y in (lo[1], hi[1]):
@@ -515,7 +544,8 @@ def test_runtime_kernel_of_a_bank_with_an_empty_polynomial():
     R = flint.fmpq_mpoly_ctx.get(("u", "w"), "lex")
     u, w = R.gens()
     bank = PolyBank.from_flint([u * w - 1, R.constant(0), u ** 2], ("u", "w"))
-    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank)):
+    for kern in (codegen.compile_runtime(bank), codegen.compile_rows(bank),
+                 codegen.compile_block(bank)):
         ol, oh = kern.enclose(np.array([0.5, 1.0]), np.array([1.0, 2.0]))
         assert ol[1] == 0.0 and oh[1] == 0.0
         assert ol[0] <= -0.5 and 1.0 <= oh[0] and ol[2] <= 0.25 and 1.0 <= oh[2]
@@ -524,5 +554,5 @@ def test_runtime_kernel_of_a_bank_with_an_empty_polynomial():
 def test_box_kernels_refuse_a_bank_the_scratch_cannot_hold():
     from certify.boxes import box_kernels
     bank = _bank(0, "y=0.5")
-    with pytest.raises(ValueError, match="at most 8 polynomials in 3 variables"):
+    with pytest.raises(ValueError, match="has 4 polynomials in 3 variables"):
         box_kernels(bank, 1)          # a workspace bank for a joint box test
