@@ -167,6 +167,16 @@ def _finite(L, H, rows, c):
 
 
 @jit
+def _point(BL, BH, BM, i):
+    """Is box ``i`` a point, its midpoint itself? Its mean-value form is then its
+    value at that point, the enclosure already taken (skipping it changes no sign)."""
+    for j in range(3):
+        if not (BL[j, i] == BH[j, i] and BM[j, i] == BL[j, i]):
+            return False
+    return True
+
+
+@jit
 def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
     """(reach, sp, sc) three-valued signs of workspace boxes ``i < n``, into ``out[i]``.
 
@@ -211,7 +221,7 @@ def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
         scs = ia.sign((OL[1, r], OH[1, r]))
         out[i, 1] = sp
         out[i, 2] = scs if sp != 0 else 0
-        if sp != 0 and scs != 0:
+        if (sp != 0 and scs != 0) or _point(BL, BH, BM, i):
             continue
         # packed to the left (q <= r): the box, its value rows, its midpoint
         Cm = ia.cos((BM[2, i], BM[2, i]))
@@ -273,7 +283,7 @@ def jt_signs_block(BL, BH, BM, n, g, kb, sc, out):
     q = 0
     for i in range(n):
         out[i, 2] = ia.sign((OL[0, i], OH[0, i]))
-        if out[i, 2] != 0 or not _finite(OL, OH, 1, i):
+        if out[i, 2] != 0 or not _finite(OL, OH, 1, i) or _point(BL, BH, BM, i):
             continue
         Ym = ia.scale(g[0], ia.sin((BM[1, i], BM[1, i])))
         Km = ia.scale(g[1], ia.cos((BM[2, i], BM[2, i])))

@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba.extending import overload
 
@@ -279,7 +280,7 @@ def _mid_tables(bk, plo, phi):
     raise NotImplementedError("called from kernels only")
 
 
-@overload(_prepare, jit_options=JIT_OPTIONS)
+@overload(_prepare, jit_options=JIT_OPTIONS, inline="always")
 def _prepare_impl(bk, V, plo, phi):
     if len(bk) > 6:
         def impl(bk, V, plo, phi):
@@ -290,7 +291,7 @@ def _prepare_impl(bk, V, plo, phi):
     return impl
 
 
-@overload(_value, jit_options=JIT_OPTIONS)
+@overload(_value, jit_options=JIT_OPTIONS, inline="always")
 def _value_impl(bk, k, V, plo, phi):
     if len(bk) > 6:
         # the compiled row kernel; the result goes through row 0 of the scratch.
@@ -309,7 +310,7 @@ def _value_impl(bk, k, V, plo, phi):
     return impl
 
 
-@overload(_mid_tables, jit_options=JIT_OPTIONS)
+@overload(_mid_tables, jit_options=JIT_OPTIONS, inline="always")
 def _mid_tables_impl(bk, plo, phi):
     if len(bk) > 6:
         def impl(bk, plo, phi):
@@ -320,7 +321,9 @@ def _mid_tables_impl(bk, plo, phi):
     return impl
 
 
-@jit
+# inlined (Numba IR), as are the overloads above: a call passing the bank tuple
+# cost 40-160 ns, more than the row kernel's 30-60 ns (measured)
+@numba.njit(inline="always", **JIT_OPTIONS)
 def _ev(bk, k, V, plo, phi):
     """Enclosure of polynomial ``k`` of ``bk`` over ``V`` (:func:`bank_args`)."""
     _prepare(bk, V, plo, phi)
@@ -529,6 +532,13 @@ def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred
     """One piece of the fibre test: 1 proved (no root, or one simple root with
     det A and the leg signs proved non-zero), 0 split it, 2 split it or ask the
     equations (:func:`no_singular_solution`): D may vanish on it."""
+    # Rejected (measured on the RPR-2PRR's depth-7 joint boxes that reach the test):
+    # piece forms (G and dG grouped by the reduced variable's monomials, their
+    # coefficients enclosed once per box, tried before the centred form) and a
+    # critical-point test where dG straddles 0 (one interval Newton step on dG
+    # where d2G excludes 0, then G on the Newton interval). They proved boxes in
+    # fewer pieces (18,408 boxes within 16 pieces, against 8,616) but cost more per
+    # piece: 37.2 us per box against 33.3 us for this test alone.
     o = H_RED + r * R_STRIDE
     gstart = ints[o + 8] + ints[o + 9] + 1
     nvar = B.shape[0]

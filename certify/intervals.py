@@ -340,10 +340,13 @@ def _trig(a, is_sin):
     if (hi - lo >= 2.0 * math.pi or not math.isfinite(lo) or not math.isfinite(hi)
             or max(abs(lo), abs(hi)) > _TRIG_BIG):
         return (-1.0, 1.0)
+    # a thin interval (a point, as the certifier's corner tests use) needs one call
     if is_sin:
-        vlo, vhi, top = math.sin(lo), math.sin(hi), 0.5 * math.pi
+        vlo, top = math.sin(lo), 0.5 * math.pi
+        vhi = vlo if hi == lo else math.sin(hi)
     else:
-        vlo, vhi, top = math.cos(lo), math.cos(hi), 0.0
+        vlo, top = math.cos(lo), 0.0
+        vhi = vlo if hi == lo else math.cos(hi)
     rlo = _trig_dn(min(vlo, vhi))
     rhi = _trig_up(max(vlo, vhi))
     if _contains_point(lo, hi, top, 2.0 * math.pi):

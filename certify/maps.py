@@ -197,41 +197,45 @@ def _jt_decide(s0, s1, s2, blo, bhi, g, kb, work, fbk, fints, froles, fowner, fd
 
 
 @jit
-def _disc_changes(blo, bhi, g, kb, work, p):
+def _disc_changes(blo, bhi, g, kb, work, corners):
     """Does eq. (11) take two proved signs at corners of the joint box?
 
     The count then differs between two points of the box (disc < 0 is two
     real DKP solutions, disc > 0 none or four) and the fibre test cannot
     pass: skipping it saves its budget on the boxes of a true boundary. An
-    order of work, never a proof (a box it skips is left undecided). ``p``
-    is a scratch of 3.
+    order of work, never a proof (a box it skips is left undecided). The
+    distinct corners go through :func:`certify.boxes.jt_signs_block` as one
+    block (``corners = (P, out)``, 3 x 8 and 8 x 3 scratch): one kernel call
+    where a corner at a time cost 8.5 us a box (measured, depth-7 joint boxes).
     """
-    pos = False
-    neg = False
+    P, out = corners
+    m = 0
     for k in range(8):
         dup = False
         for j in range(3):
             up = (k >> j) & 1
             if up and blo[j] == bhi[j]:
                 dup = True
-            p[j] = bhi[j] if up else blo[j]
-        if dup:
-            continue
-        d = jt_signs(p, p, p, g, kb, work)[2]
-        pos = pos or d > 0
-        neg = neg or d < 0
-        if pos and neg:
-            return True
-    return False
+            P[j, m] = bhi[j] if up else blo[j]
+        if not dup:
+            m += 1
+    jt_signs_block(P, P, P, m, g, kb, work, out)
+    pos = False
+    neg = False
+    for k in range(m):
+        pos = pos or out[k, 2] > 0
+        neg = neg or out[k, 2] < 0
+    return pos and neg
 
 
 @jit
 def fibre_scratch(froles, fints, fdmax):
-    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi, p),
-    ``p`` the corner of :func:`_disc_changes`."""
+    """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi,
+    corners), ``corners`` those of :func:`_disc_changes`."""
     nv = froles.shape[0]
     return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
-            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)), np.empty(3))
+            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)),
+            (np.empty((3, 8)), np.empty((8, 3), dtype=np.int64)))
 
 
 @jit
