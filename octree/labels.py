@@ -37,6 +37,8 @@ known on boxes whose full label is not.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import prange
 
@@ -46,7 +48,8 @@ from certify.jit import jit, pjit
 from certify.labels import jt_code, signs_bits, ws_code
 from certify.maps import block_scratch, box_signs_block, fibre_scratch
 
-from .model import _jt_fields, _jt_fields_count, _points, _ws_fields, _ws_fields_count
+from .model import (_jt_fields, _jt_fields_count, _points, _ws_fields, _ws_fields_count,
+                    _ws_fields_count_cs)
 
 
 @jit
@@ -124,18 +127,47 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, frol
             proven[a + r] = signs_bits(space, o[r, 0], o[r, 1], o[r, 2])
 
 
+@jit
+def _code_at(space, p, g, memo):
+    """:func:`_point_code` of ``p``, the workspace's cos/sin of phi reused from
+    ``memo = [phi, cos phi, sin phi]`` when ``p`` has the same phi (a box's
+    centre and corners take two or three values of phi: the trigonometric
+    calls were a third of a label's time)."""
+    if space != WORKSPACE:
+        return _point_code(space, p, g)
+    if p[2] != memo[0]:
+        memo[0], memo[1], memo[2] = p[2], math.cos(p[2]), math.sin(p[2])
+    return ws_code(_ws_fields_count_cs(p[0], p[1], memo[1], memo[2], g))
+
+
 @pjit
-def _centre_codes(coords, level, lo, hi, axes, fixed, space, g, out):
-    """Label code of the centre of every box (parallel over blocks of boxes,
-    the bounds' scratch allocated once per block, not per box)."""
-    n = coords.shape[0]
-    for blk in prange((n + BLOCK - 1) // BLOCK):
+def _leaf_codes(coords, level, lo, hi, axes, fixed, space, g, uniform, seen):
+    """Labels seen in each leaf box: ``seen[i, 0]`` the label of its centre;
+    for a box that is not uniform, the distinct labels of its centre and its
+    2^n corners, -1 padded (parallel over blocks of boxes, scratch per block).
+
+    Corners on a periodic upper end are evaluated there (the same pose as the
+    lower end); corners are moved inwards by 1e-9 of the box width so that a
+    corner exactly on a singular curve does not decide the label.
+    """
+    n = axes.shape[0]
+    nb = coords.shape[0]
+    for blk in prange((nb + BLOCK - 1) // BLOCK):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
-        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+        p = np.empty(3)
+        memo = np.full(3, np.nan)
+        for i in range(blk * BLOCK, min(nb, (blk + 1) * BLOCK)):
             _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-            out[i] = _point_code(space, c, g)
+            seen[i, :] = -1
+            seen[i, 0] = _code_at(space, c, g, memo)
+            if uniform[i]:
+                continue
+            m = 1
+            for k in range(2 ** n):
+                corner(c, blo, bhi, axes, k, p)
+                m = add_distinct(seen[i], m, _code_at(space, p, g, memo))
 
 
 @jit
@@ -158,31 +190,6 @@ def add_distinct(row, m, code):
             return m
     row[m] = code
     return m + 1
-
-
-@pjit
-def _sample(coords, level, lo, hi, axes, fixed, space, g, seen):
-    """Labels seen at the centre and the 2^n corners of each box, distinct, -1 padded.
-
-    Corners on a periodic upper end are evaluated there (the same pose as the
-    lower end); corners are moved inwards by 1e-9 of the box width so that a
-    corner exactly on a singular curve does not decide the label.
-    """
-    n = axes.shape[0]
-    nb = coords.shape[0]
-    for blk in prange((nb + BLOCK - 1) // BLOCK):
-        blo = np.empty(3)
-        bhi = np.empty(3)
-        c = np.empty(3)
-        p = np.empty(3)
-        for i in range(blk * BLOCK, min(nb, (blk + 1) * BLOCK)):
-            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
-            seen[i, :] = -1
-            seen[i, 0] = _point_code(space, c, g)
-            m = 1
-            for k in range(2 ** n):
-                corner(c, blo, bhi, axes, k, p)
-                m = add_distinct(seen[i], m, _point_code(space, p, g))
 
 
 @pjit

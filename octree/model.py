@@ -307,8 +307,14 @@ def _ws_fields_count(x, y, phi, g):
     simple roots of f alternate in the sign of f'. The maps use this form;
     :func:`_ws_fields` solves for the roots and is the reference.
     """
+    return _ws_fields_count_cs(x, y, math.cos(phi), math.sin(phi), g)
+
+
+@jit
+def _ws_fields_count_cs(x, y, c, s, g):
+    """:func:`_ws_fields_count` at a pose given by ``cos phi`` and ``sin phi``
+    (the corners of a box share their phi: the label step computes them once)."""
     l2, l3, a, b = g[0], g[1], g[2], g[3]
-    c, s = math.cos(phi), math.sin(phi)
     k = x + b * c                     # l3 cos alpha3 (eq. 1), no acos/cos round trip
     if not (abs(y) < l2 and abs(k) < l3):
         return 0, 0, 0, 0

@@ -22,7 +22,7 @@ from certify.geometry import Geometry
 from certify.labels import FULL
 from certify.maps import fibre_kernels
 
-from .labels import _centre_codes, _classify, _sample
+from .labels import _classify, _leaf_codes
 from .maps import Map
 from .spaces import Region, make_region
 
@@ -188,20 +188,12 @@ def label_leaves(region: Region, g, boxes, level: int, uniform, k_seen: int):
 
     A uniform box takes the label of its centre, any other -1; ``seen`` holds
     the centre's label first and, for a box that is not uniform, the distinct
-    labels of its corners (``octree.labels._sample``), -1 padded.
+    labels of its centre and corners (``octree.labels._leaf_codes``), -1 padded.
     """
-    centre = np.empty(boxes.shape[0], dtype=np.int16)
-    _centre_codes(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
-                  region.space, g, centre)
-    label = np.where(uniform, centre, -1).astype(np.int16)
-    seen = np.full((boxes.shape[0], k_seen), -1, dtype=np.int16)
-    seen[:, 0] = centre
-    mixed = label < 0
-    if mixed.any():
-        s = np.empty((int(mixed.sum()), k_seen), dtype=np.int16)
-        _sample(boxes[mixed], level, region.lo, region.hi, region.axis_index, region.fixed,
-                region.space, g, s)
-        seen[mixed] = s
+    seen = np.empty((boxes.shape[0], k_seen), dtype=np.int16)
+    _leaf_codes(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
+                region.space, g, np.ascontiguousarray(uniform), seen)
+    label = np.where(uniform, seen[:, 0], -1).astype(np.int16)
     return label, seen
 
 
@@ -330,7 +322,7 @@ def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: in
     if min_depth is None:
         min_depth = min(4, depth)
     check_depth(n, depth, min_depth)
-    announce_compile((_classify, _centre_codes, _sample), quiet)
+    announce_compile((_classify, _leaf_codes), quiet)
     classify, label, full = box_test(region, geom)
     cat, seconds = subdivide(region, depth, min_depth, full, classify, label,
                              quiet, f"{region.space_name} map")
