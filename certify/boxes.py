@@ -24,8 +24,8 @@ blocks of boxes in structure-of-arrays layout (:func:`ws_signs_block`,
 vectorised call, then the midpoint values and gradient rows of the boxes
 where a value straddles 0 in one more. A single box (:func:`ws_signs`,
 :func:`jt_signs`) is a block of one, so the map's and the certifier's signs
-are one routine. Rejected: one box per kernel call (3 times slower on the 3D
-workspace, 1.0 against 0.33 us per box, measured), and a kernel per bank
+are one routine. Rejected: one box per kernel call (the 3D workspace map's
+box tests at depth 9 took 5.0 s against 1.6 s, measured), and a kernel per bank
 called as a global, which would compile every box test again for each
 geometry and slice value (Numba caches a function taking a dispatcher per
 dispatcher, and not across processes).
