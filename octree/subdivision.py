@@ -14,11 +14,13 @@ import sys
 import time
 
 import numpy as np
+from numba import prange
 
 from certify.algebra import slice_bank
 from certify.boxes import box_kernels
 from certify.errors import InputError
 from certify.geometry import Geometry
+from certify.jit import pjit
 from certify.labels import FULL
 from certify.maps import fibre_kernels
 
@@ -175,12 +177,31 @@ def _estimated_boxes(done: int, next_boxes: int, levels_left: int, n: int) -> in
     return done + next_boxes * sum(r ** k for k in range(max(levels_left, 0)))
 
 
-def children(coords) -> np.ndarray:
-    """The 2^n children of boxes ``(N, n)`` one level down, box by box."""
+def children(coords, keep=None) -> np.ndarray:
+    """The 2^n children of boxes ``(N, n)`` one level down, box by box (child
+    ``c`` of a box adds bit ``d`` of ``c`` on axis ``d``); with ``keep``, of
+    the boxes where it is true only (one parallel pass: the mask's copy of
+    the boxes and the broadcast sum took 0.7 s of a 3D depth-9 map)."""
+    coords = np.ascontiguousarray(coords, dtype=np.int64)
+    keep = np.ones(coords.shape[0], dtype=np.bool_) if keep is None else \
+        np.ascontiguousarray(keep, dtype=np.bool_)
+    pos = np.cumsum(keep) - keep                 # rank of each kept box
+    out = np.empty((int(keep.sum()) * 2 ** coords.shape[1], coords.shape[1]), dtype=np.int64)
+    _children(coords, keep, pos, out)
+    return out
+
+
+@pjit
+def _children(coords, keep, pos, out):
     n = coords.shape[1]
-    offsets = np.array([[(c >> d) & 1 for d in range(n)] for c in range(2 ** n)],
-                       dtype=np.int64)
-    return ((2 * coords)[:, None, :] + offsets[None, :, :]).reshape(-1, n)
+    k = 2 ** n
+    for i in prange(coords.shape[0]):
+        if not keep[i]:
+            continue
+        base = pos[i] * k
+        for c in range(k):
+            for d in range(n):
+                out[base + c, d] = 2 * coords[i, d] + ((c >> d) & 1)
 
 
 def label_leaves(region: Region, g, boxes, level: int, uniform, k_seen: int):
@@ -239,25 +260,25 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
             if level == depth:
                 leaf = np.ones(m, dtype=bool)
             if leaf.any():
-                lb = boxes[leaf]
+                lb = boxes if level == depth else boxes[leaf]
                 lab, seen = label(lb, level, uniform[leaf], k_seen)
                 out["level"].append(np.full(lb.shape[0], level, dtype=np.int8))
                 out["coords"].append(lb)
                 out["label"].append(lab)
                 out["proven"].append(proven[leaf])
                 out["seen"].append(seen)
-            split = boxes[~leaf]
-            total = _estimated_boxes(done, split.shape[0] * 2 ** n, depth - level, n)
+            n_split = m - int(np.count_nonzero(leaf))
+            total = _estimated_boxes(done, n_split * 2 ** n, depth - level, n)
             if bar is not None:
                 bar.total = total
                 bar.set_postfix(level=level, leaves=sum(len(v) for v in out["level"]))
-            if split.shape[0] == 0:
+            if n_split == 0:
                 break
-            need = split.shape[0] * 2 ** n * BYTES_PER_BOX
+            need = n_split * 2 ** n * BYTES_PER_BOX
             if need > available_memory():
                 raise InputError(f"level {level + 1} needs {need / 2**30:.1f} GiB; use a "
                                  "smaller --depth")
-            boxes = children(split)
+            boxes = children(boxes, ~leaf)
     finally:
         if bar is not None:
             bar.close()
