@@ -874,6 +874,25 @@ def _runtime_module_tail(name, py_name, doc):
             f"kernel = numba.cfunc(SIGNATURE, cache=True, error_model=_OPTIONS['error_model'])({name})"]
 
 
+def _pattern_forms(bank):
+    """(nodes, names): the evaluation order of each polynomial of a runtime
+    bank, chosen on its pattern (:func:`generate_runtime_source`); ``None``
+    and ``"zero"`` for an empty polynomial. The one-box and block kernels take
+    the same orders, so they give the same floats."""
+    L, H = sample_boxes(default_domain(bank.names))
+    nodes, forms = [], []
+    for k in range(len(bank.offsets) - 1):
+        terms = _terms(bank, k, runtime=True)
+        if not terms:
+            nodes.append(None)
+            forms.append("zero")
+            continue
+        node, name, _ = choose_form(terms, L, H)
+        nodes.append(node)
+        forms.append(name)
+    return nodes, forms
+
+
 def generate_runtime_source(bank, *, key=""):
     """The module of a runtime-coefficient kernel (see :func:`compile_runtime`).
 
@@ -887,18 +906,10 @@ def generate_runtime_source(bank, *, key=""):
     nv = len(bank.names)
     npoly = len(bank.offsets) - 1
     nt = int(bank.offsets[-1])
-    L, H = sample_boxes(default_domain(bank.names))
+    nodes, forms = _pattern_forms(bank)
     em = _Emitter(nv, True)
-    outs, forms = [], []
-    for k in range(npoly):
-        terms = _terms(bank, k, runtime=True)
-        if not terms:
-            outs.append(("0.0", "0.0"))       # no constants in a runtime module
-            forms.append("zero")
-            continue
-        node, name, _ = choose_form(terms, L, H)
-        outs.append(em.emit(node))
-        forms.append(name)
+    # an empty polynomial is 0 (no constants in a runtime module)
+    outs = [em.emit(node) if node is not None else ("0.0", "0.0") for node in nodes]
     guard = " and ".join(f"abs(l{j}) <= m and abs(h{j}) <= m and l{j} <= h{j}"
                          for j in range(nv))
     src = _runtime_module_head(key, [
@@ -1010,17 +1021,7 @@ def generate_block_source(bank, *, key=""):
     nv = len(bank.names)
     npoly = len(bank.offsets) - 1
     nt = int(bank.offsets[-1])
-    L, H = sample_boxes(default_domain(bank.names))
-    nodes, forms = [], []
-    for k in range(npoly):
-        terms = _terms(bank, k, runtime=True)
-        if not terms:
-            nodes.append(None)
-            forms.append("zero")
-            continue
-        node, name, _ = choose_form(terms, L, H)
-        nodes.append(node)
-        forms.append(name)
+    nodes, forms = _pattern_forms(bank)
     # every loop reads all nv variables: the fast path's test is on the whole box,
     # as in the one-box kernel (a loop testing only its own variables would give a
     # constant row a value on a box the other rows refuse: sound, but two meanings
