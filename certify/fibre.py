@@ -728,31 +728,49 @@ def fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
     known as a box (the centred form is then used), or has a NaN first row
     when the joints come from the inverse kinematics (natural form only).
     """
+    return fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B,
+                         fibre_work(V, B))
+
+
+@jit
+def fibre_work(V, B):
+    """Scratch of :func:`fibre_test_in` for boxes of ``V``'s and ``B``'s shapes:
+    (B, V, V copies, the stack of pieces)."""
+    return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
+            np.empty((64 + FIBRE_PIECES, 2)))
+
+
+@jit
+def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B, fw):
+    """:func:`fibre_test` with its scratch ``fw`` (:func:`fibre_work`) given,
+    for a caller that tests many boxes (no allocation per box)."""
     for r in range(ints[H_NRED]):
         o = H_RED + r * R_STRIDE
         if ints[o + 7] == 1:
             D = _ev(bk, ints[o + 3], V, plo, phi)
             if not (D[0] > 0.0 or D[1] < 0.0):
                 continue
-        if _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B):
+        if _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B,
+                      fw):
             return True
     return False
 
 
 @jit
-def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B):
+def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B, fw):
     o = H_RED + r * R_STRIDE
     var = ints[o]
     centred = not math.isnan(B[0, 0])
-    Bw = B.copy()
-    M = V.copy()
+    Bw, M, W, stack = fw
+    Bw[:, :] = B
+    M[:, :] = V
     if centred:
         for j in range(B.shape[0]):
             if j != var:
                 mid = 0.5 * (B[j, 0] + B[j, 1])
                 set_variable(M, roles, owner, j, mid, mid)
     a, b = lo[var], hi[var]
-    W = V.copy()
+    W[:, :] = V
     if ints[H_DOF] == 2:
         # a length: no root may reach the ends of its domain
         for e in (a, b):
@@ -761,7 +779,6 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
     span = b - a
-    stack = np.empty((64 + FIBRE_PIECES, 2))
     n = 0
     for k in range(FIBRE_PIECES):
         stack[n, 0] = a + span * k / FIBRE_PIECES
@@ -797,14 +814,15 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
 
 
 @jit
-def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, plo, phi):
+def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, plo, phi, fw):
     """The fibre test (:func:`fibre_test`) over the joint box ``[blo, bhi]``.
 
     ``bk, ints, roles, owner``: a mechanism's packed kernels (:func:`pack`,
     ``bk`` as :func:`certify.generic_maps._args` gives it); ``dlo, dhi`` the
     domains, the reduced angle's rounded outwards; ``budget`` the evaluations
     allowed; ``blo, bhi`` the joints in the mechanism's order;
-    ``V`` (nv x 2), ``B`` (2 dof x 2), ``plo, phi`` (nv x dmax + 1) scratch.
+    ``V`` (nv x 2), ``B`` (2 dof x 2), ``plo, phi`` (nv x dmax + 1), ``fw``
+    (:func:`fibre_work`) scratch.
     True when the DKP count, and its split by the sign of det A, is proved
     constant on the closed box (module notes, "The DKP count test"). This is
     the entry point for a prover that knows its joint box but not the
@@ -817,4 +835,4 @@ def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, pl
     for j in range(ndof):
         set_variable(V, roles, owner, ndof + j, blo[j], bhi[j])
         B[ndof + j, 0], B[ndof + j, 1] = blo[j], bhi[j]
-    return fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False, budget, B)
+    return fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False, budget, B, fw)

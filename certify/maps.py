@@ -191,7 +191,7 @@ def _jt_decide(s0, s1, s2, blo, bhi, g, kb, work, fbk, fints, froles, fowner, fd
         s1 = sin_open_sign((blo[2], bhi[2]))
     if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, kb, work, fs[4]):
         if fb.joint_box_fibre(fbk, fints, froles, fowner, fdlo, fdhi, fbudget, blo, bhi,
-                              fs[0], fs[1], fs[2], fs[3]):
+                              fs[0], fs[1], fs[2], fs[3], fs[5]):
             s2 = FIBRE
     return s0, s1, s2
 
@@ -231,11 +231,13 @@ def _disc_changes(blo, bhi, g, kb, work, corners):
 @jit
 def fibre_scratch(froles, fints, fdmax):
     """Work arrays of :func:`jt_box_signs`'s fibre test: (V, B, plo, phi,
-    corners), ``corners`` those of :func:`_disc_changes`."""
+    corners, fw), ``corners`` those of :func:`_disc_changes`, ``fw`` the
+    fibre test's own (:func:`certify.fibre.fibre_work`)."""
     nv = froles.shape[0]
-    return (np.zeros((nv, 2)), np.zeros((2 * fints[fb.H_DOF], 2)),
-            np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)),
-            (np.empty((3, 8)), np.empty((8, 3), dtype=np.int64)))
+    V = np.zeros((nv, 2))
+    B = np.zeros((2 * fints[fb.H_DOF], 2))
+    return (V, B, np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)),
+            (np.empty((3, 8)), np.empty((8, 3), dtype=np.int64)), fb.fibre_work(V, B))
 
 
 @jit
