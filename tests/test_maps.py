@@ -230,3 +230,18 @@ def test_saved_map_has_the_usual_file_mode(tmp_path, slice_map):
     mask = os.umask(0)
     os.umask(mask)
     assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~mask
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_children_of_the_kept_boxes_box_by_box(rng, n):
+    # octree.subdivision.children: child c of box i adds bit d of c on axis d, the
+    # children of the kept boxes in their order; against a plain NumPy construction
+    from octree.subdivision import children
+    coords = rng.integers(0, 1 << 20, (500, n))
+    keep = rng.random(500) < 0.4
+    out = children(coords, keep)
+    ref = np.array([[2 * coords[i, d] + ((c >> d) & 1) for d in range(n)]
+                    for i in np.flatnonzero(keep) for c in range(2 ** n)]).reshape(-1, n)
+    assert out.dtype == np.int64 and np.array_equal(out, ref)
+    assert np.array_equal(children(coords), children(coords, np.ones(500, bool)))
+    assert children(coords, np.zeros(500, bool)).shape == (0, n)
