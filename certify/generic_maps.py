@@ -647,7 +647,9 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
     n = axes.shape[0]
     nv = roles.shape[0]
     per = np.zeros(n, dtype=np.bool_)
-    for i in prange(coords.shape[0]):
+    nb = coords.shape[0]
+    for blk in prange((nb + 63) // 64):
+        # scratch per block of leaves, zeroed per leaf as it was allocated per leaf
         V = np.zeros((nv, 2))
         M = np.zeros((nv, 2))
         plo = np.empty((nv, bk[4] + 1))
@@ -662,47 +664,54 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
         node = np.zeros(3, dtype=np.int64)
         modes = np.zeros(3, dtype=np.int64)
         seen = np.zeros((2 ** n + 1, 3), dtype=np.int64)
-        leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
-        out[i] = False
-        for p in range(2 ** n + 1):
-            corner = (p - 1) if p > 0 else 2 ** n
-            for j in range(3):
-                plo3[j] = llo[j]
-                phi3[j] = lhi[j]
-            for d in range(n):
-                a = axes[d]
-                if corner == 2 ** n:
-                    v = 0.5 * llo[a] + 0.5 * lhi[a]
-                elif (corner >> d) & 1:
-                    v = lhi[a]
-                else:
-                    v = llo[a]
-                plo3[a] = v
-                phi3[a] = v
-            if space == WORKSPACE:
-                _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, plo3, phi3, V, plo,
-                         phi, B, X, Q, False, 0, False, False, eb, etab, node)
-                s0, s1, s2 = node[0], node[1] if node[0] == 1 else 0, 0
-            else:
-                _set_joints(roles, owner, ndof, plo3, phi3, V, M, B)
-                _jt_modes(bk, ints, msign, V, plo, phi, modes)
-                s0, s1, s2 = modes[0], modes[1], modes[2]
-            found = False
-            for q in range(p):
-                a0, a1, a2 = seen[q, 0], seen[q, 1], seen[q, 2]
+        for i in range(blk * 64, min(nb, (blk + 1) * 64)):
+            for arr in (V, M, B, X, Q):
+                arr[:, :] = 0.0
+            node[:] = 0
+            modes[:] = 0
+            seen[:, :] = 0
+            leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
+            out[i] = False
+            for p in range(2 ** n + 1):
+                corner = (p - 1) if p > 0 else 2 ** n
+                for j in range(3):
+                    plo3[j] = llo[j]
+                    phi3[j] = lhi[j]
+                for d in range(n):
+                    a = axes[d]
+                    if corner == 2 ** n:
+                        v = 0.5 * llo[a] + 0.5 * lhi[a]
+                    elif (corner >> d) & 1:
+                        v = lhi[a]
+                    else:
+                        v = llo[a]
+                    plo3[a] = v
+                    phi3[a] = v
                 if space == WORKSPACE:
-                    if (s0 != 0 and a0 != 0 and s0 != a0) or (
-                            s0 == 1 and a0 == 1 and s1 != 0 and a1 != 0 and s1 != a1):
+                    _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, plo3, phi3, V,
+                             plo, phi, B, X, Q, False, 0, False, False, eb, etab, node)
+                    s0, s1, s2 = node[0], node[1] if node[0] == 1 else 0, 0
+                else:
+                    _set_joints(roles, owner, ndof, plo3, phi3, V, M, B)
+                    _jt_modes(bk, ints, msign, V, plo, phi, modes)
+                    s0, s1, s2 = modes[0], modes[1], modes[2]
+                found = False
+                for q in range(p):
+                    a0, a1, a2 = seen[q, 0], seen[q, 1], seen[q, 2]
+                    if space == WORKSPACE:
+                        if (s0 != 0 and a0 != 0 and s0 != a0) or (
+                                s0 == 1 and a0 == 1 and s1 != 0 and a1 != 0 and s1 != a1):
+                            found = True
+                    elif ((s0 != 0 and a0 != 0 and s0 != a0)
+                          or (s1 != 0 and a1 != 0 and s1 != a1)
+                          or (s2 != 0 and a2 != 0 and s2 != a2)):
                         found = True
-                elif ((s0 != 0 and a0 != 0 and s0 != a0) or (s1 != 0 and a1 != 0 and s1 != a1)
-                      or (s2 != 0 and a2 != 0 and s2 != a2)):
-                    found = True
-            if found:
-                out[i] = True
-                break
-            seen[p, 0] = s0
-            seen[p, 1] = s1
-            seen[p, 2] = s2
+                if found:
+                    out[i] = True
+                    break
+                seen[p, 0] = s0
+                seen[p, 1] = s1
+                seen[p, 2] = s2
 
 
 @jit

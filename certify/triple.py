@@ -55,6 +55,7 @@ from numba import prange
 from . import intervals as ia
 from . import fibre as fb
 from .algebra import PolyBank
+from .boxes import BLOCK
 from .derive import adjugate, derive, diff, trig
 from .errors import InputError
 from .exact import slice_enclosure
@@ -286,21 +287,24 @@ def _excludes(boxes, bk, ks, unk, roles, owner, V0, M0, B0, first, out):
     """``out[i, f]``: form ``ks[f]`` excludes 0 on box i (with ``first``, the
     forms after the first that excludes 0 are not evaluated and left False)."""
     nv, dm = V0.shape[0], bk[4] + 1
-    for i in prange(boxes.shape[0]):
+    n = boxes.shape[0]
+    for blk in prange((n + BLOCK - 1) // BLOCK):
+        # scratch per block (_setup overwrites V, M, B from the templates per box)
         V = np.empty_like(V0)
         M = np.empty_like(M0)
         B = np.empty_like(B0)
         plo = np.empty((nv, dm))
         phi = np.empty((nv, dm))
-        _setup(boxes[i], unk, roles, owner, V0, M0, B0, V, M, B)
-        done = False
-        for f in range(ks.shape[0]):
-            if done:
-                out[i, f] = False
-                continue
-            e = _form(bk, ks[f], V, M, B, plo, phi)
-            out[i, f] = e[0] > 0.0 or e[1] < 0.0
-            done = first and out[i, f]
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            _setup(boxes[i], unk, roles, owner, V0, M0, B0, V, M, B)
+            done = False
+            for f in range(ks.shape[0]):
+                if done:
+                    out[i, f] = False
+                    continue
+                e = _form(bk, ks[f], V, M, B, plo, phi)
+                out[i, f] = e[0] > 0.0 or e[1] < 0.0
+                done = first and out[i, f]
 
 
 @jit

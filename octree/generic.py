@@ -247,9 +247,10 @@ def _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, p, ndof)
 # --- box classification --------------------------------------------------------
 @jit
 def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V, plo, phi,
-              B):
+              B, X, M, fw):
+    """The proven bits of one box; ``X`` (ndof x 2), ``M`` (as ``V``) and ``fw``
+    (:func:`certify.fibre.fibre_work`) scratch."""
     if space == WORKSPACE:
-        X = np.empty((ndof, 2))
         for j in range(ndof):
             X[j, 0], X[j, 1] = blo[j], bhi[j]
         reach, da, finite, M = fb.det_a_over_pose(bk, ints, roles, owner, lo, hi, branches,
@@ -265,8 +266,8 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
         if not finite:
             B[0, 0] = math.nan   # natural form only
         budget = fb.FIBRE_FALLBACK_BUDGET if ints[fb.H_NSC] > 0 else fb.FIBRE_BUDGET
-        if fb.fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi,
-                         ints[fb.H_JMODES] == 0, budget, B):
+        if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi,
+                            ints[fb.H_JMODES] == 0, budget, B, fw):
             return W_FULL
         return W_REACH | W_SP
     for j in range(ndof):
@@ -275,7 +276,7 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
     for j in range(ndof):
         B[ndof + j, 0], B[ndof + j, 1] = blo[j], bhi[j]
     bits = J_MODE
-    M = V.copy()
+    M[:, :] = V
     for j in range(ndof):
         mid = 0.5 * (blo[j] + bhi[j])
         fb.set_variable(M, roles, owner, ndof + j, mid, mid)
@@ -285,7 +286,8 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
         bits = 0
     # the 3-RPR's discriminant factor (degree 24) is too wide to decide most
     # boxes: the fibre test keeps its full budget in the joint space
-    if fb.fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B):
+    if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B,
+                        fw):
         bits |= J_DKP
     return bits
 
@@ -317,10 +319,13 @@ def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owne
         plo = np.empty((nv, bk[4] + 1))
         phi = np.empty((nv, bk[4] + 1))
         B = np.zeros((2 * ndof, 2))
+        X = np.empty((ndof, 2))
+        M = np.empty((nv, 2))
+        fw = fb.fibre_work(V, B)
         for i in range(blk * 256, min(n, (blk + 1) * 256)):
             _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             proven[i] = _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi,
-                                  ndof, V, plo, phi, B)
+                                  ndof, V, plo, phi, B, X, M, fw)
 
 
 @pjit
@@ -328,22 +333,24 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
            branches, msign, ndof, corners, out):
     """Centre label of each box (``corners``: also its 2^n corners, distinct, -1 padded)."""
     nax = axes.shape[0]
-    for i in prange(coords.shape[0]):
+    nb = coords.shape[0]
+    for blk in prange((nb + 255) // 256):
         blo = np.empty(3)
         bhi = np.empty(3)
         c = np.empty(3)
         p = np.empty(3)
-        _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
-        out[i, :] = -1
-        out[i, 0] = _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, c,
-                                ndof)
-        if not corners:
-            continue
-        m = 1
-        for k in range(2 ** nax):
-            corner(c, blo, bhi, axes, k, p)
-            m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
-                                                    branches, msign, p, ndof))
+        for i in range(blk * 256, min(nb, (blk + 1) * 256)):
+            _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
+            out[i, :] = -1
+            out[i, 0] = _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, c,
+                                    ndof)
+            if not corners:
+                continue
+            m = 1
+            for k in range(2 ** nax):
+                corner(c, blo, bhi, axes, k, p)
+                m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
+                                                        branches, msign, p, ndof))
 
 
 # --- the Python face -------------------------------------------------------------
