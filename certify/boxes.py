@@ -76,9 +76,10 @@ ANGLES = frozenset({"phi", "alpha2", "alpha3"})
 BLOCK = 256
 
 
-#: the value rows of each space's bank and their gradient rows
+#: the value rows of each space's bank, and their gradient rows (each value row
+#: is followed by its three derivatives, module notes)
 VALUE_ROWS = {0: (0, 4), 1: (0,)}
-GRADIENT_ROWS = {0: (1, 2, 3, 5, 6, 7), 1: (1, 2, 3)}
+GRADIENT_ROWS = {s: tuple(r + j for r in v for j in (1, 2, 3)) for s, v in VALUE_ROWS.items()}
 
 
 @jit

@@ -106,8 +106,11 @@ Kernels with the coefficients at run time
 The box tests do not use the baked kernels: a baked kernel is one module per
 bank (4-8 s of compilation for each geometry and slice value), and a Numba
 function taking a kernel as an argument is compiled again for each kernel
-and not cached across processes. :func:`compile_runtime` and
-:func:`compile_rows` generate the same straight-line code with each
+and not cached across processes. :func:`compile_runtime` (one box per call),
+:func:`compile_block` (a block of boxes per call, what the box tests of
+:mod:`certify.boxes` call; the same statements, so the same floats) and
+:func:`compile_rows` (one polynomial per call, the fibre test's) generate the
+same straight-line code with each
 coefficient's enclosure read from an array ``cf = [clo, chi, M]`` passed at
 run time: the emitter's branches on a constant's sign are taken on the sign
 class of the enclosure (:func:`sign_class`: a single float >= 0 or < 0,
@@ -117,10 +120,11 @@ classes (every geometry of a mechanism, every value of a slice) and the
 safe magnitude ``M`` is the bank's own. Each is exported as a cached
 ``numba.cfunc``, whose Numba type is a first-class function type: the box
 tests (:func:`certify.boxes.box_kernels`, :func:`certify.fibre.bank_args`)
-take it as an argument and are compiled once for all kernels. A kernel
-returns 1, having written nothing, for a box outside its fast path; its
-caller then decides nothing on that box (a fallback to the interpreter
-inside the kernel cost 80 ns on every call, taken or not).
+take it as an argument and are compiled once for all kernels. A one-box or
+row kernel returns 1, having written nothing, for a box outside its fast
+path, and a block kernel gives such a box ``(-inf, inf)``; the caller then
+decides nothing on that box (a fallback to the interpreter inside the kernel
+cost 80 ns on every call, taken or not).
 
 Examples
 --------
@@ -1057,14 +1061,13 @@ def generate_block_source(bank, *, key=""):
     for i in sorted(runtime):
         src.append(f"    cl{i} = cf[{i}]")
         src.append(f"    ch{i} = cf[{nt + i}]")
+    guard = " & ".join(f"(abs(l{j}) <= mag) & (abs(h{j}) <= mag) & (l{j} <= h{j})"
+                       for j in range(nv))
     for rows_k, lines, res in loops:
-        vs = range(nv)
         src.append(f"    for i in range(m):      # polynomials {rows_k}")
-        for j in vs:
+        for j in range(nv):
             src.append(f"        l{j} = L[{j}, i]")
             src.append(f"        h{j} = H[{j}, i]")
-        guard = " & ".join(f"(abs(l{j}) <= mag) & (abs(h{j}) <= mag) & (l{j} <= h{j})"
-                           for j in vs) or "True"
         src.append(f"        ok = {guard}")
         src += ["        " + ln for ln in lines]
         for k, (lo, hi) in zip(rows_k, res):
@@ -1194,10 +1197,8 @@ def compile_runtime(bank, /, *, rows=None) -> RuntimeBank:
     rows : sequence of int, optional
         Only these polynomials (:func:`sub_bank`).
     """
-    if rows is not None:
-        bank = sub_bank(bank, [int(k) for k in rows])
     return _compile_kind(bank, "runtime", generate_runtime_source,
-                         lambda mod: mod.enclose_box)
+                         lambda mod: mod.enclose_box, rows)
 
 
 def compile_block(bank, /, *, rows=None) -> RuntimeBank:
@@ -1214,13 +1215,13 @@ def compile_block(bank, /, *, rows=None) -> RuntimeBank:
     rows : sequence of int, optional
         Only these polynomials (:func:`sub_bank`).
     """
+    return _compile_kind(bank, "block", generate_block_source,
+                         lambda mod: mod.enclose_block, rows)
+
+
+def _compile_kind(bank, kind, generate, box, rows=None):
     if rows is not None:
         bank = sub_bank(bank, [int(k) for k in rows])
-    return _compile_kind(bank, "block", generate_block_source,
-                         lambda mod: mod.enclose_block)
-
-
-def _compile_kind(bank, kind, generate, box):
     key = runtime_key(bank, kind)
     cf = coefficients(bank)
     with _LOCK:

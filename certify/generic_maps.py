@@ -77,7 +77,7 @@ from .boxes import JOINT, WORKSPACE
 from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
                      discriminant_factors)
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
-from .maps import leaf_box
+from .maps import leaf_box, thin_point
 from .jit import jit, pjit
 
 #: sub-box levels below a leaf that its proofs may use (2D, 3D)
@@ -661,6 +661,7 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
         lhi = np.empty(3)
         plo3 = np.empty(3)
         phi3 = np.empty(3)
+        mid3 = np.empty(3)
         node = np.zeros(3, dtype=np.int64)
         modes = np.zeros(3, dtype=np.int64)
         seen = np.zeros((2 ** n + 1, 3), dtype=np.int64)
@@ -671,22 +672,11 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
             modes[:] = 0
             seen[:, :] = 0
             leaf_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, llo, lhi)
+            for j in range(3):
+                mid3[j] = 0.5 * llo[j] + 0.5 * lhi[j]
             out[i] = False
             for p in range(2 ** n + 1):
-                corner = (p - 1) if p > 0 else 2 ** n
-                for j in range(3):
-                    plo3[j] = llo[j]
-                    phi3[j] = lhi[j]
-                for d in range(n):
-                    a = axes[d]
-                    if corner == 2 ** n:
-                        v = 0.5 * llo[a] + 0.5 * lhi[a]
-                    elif (corner >> d) & 1:
-                        v = lhi[a]
-                    else:
-                        v = llo[a]
-                    plo3[a] = v
-                    phi3[a] = v
+                thin_point(p, axes, llo, lhi, mid3, plo3, phi3)
                 if space == WORKSPACE:
                     _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, plo3, phi3, V,
                              plo, phi, B, X, Q, False, 0, False, False, eb, etab, node)

@@ -313,6 +313,29 @@ def _differ(space, a0, a1, a2, b0, b1, b2):
             or (a2 != 0 and b2 != 0 and a2 != b2))
 
 
+@jit
+def thin_point(p, axes, blo, bhi, mid, plo, phi):
+    """Point ``p`` of a leaf for the straddle tests, as the thin box
+    ``[plo, phi]``: ``p = 0`` its centre ``mid``, ``p = 1 + c`` its corner ``c``
+    (bit d: upper end of axis d); a coordinate off the axes keeps the leaf's
+    enclosure (a slice value)."""
+    n = axes.shape[0]
+    corner = (p - 1) if p > 0 else 2 ** n
+    for j in range(3):
+        plo[j] = blo[j]
+        phi[j] = bhi[j]
+    for d in range(n):
+        ax = axes[d]
+        if corner == 2 ** n:
+            v = mid[ax]
+        elif (corner >> d) & 1:
+            v = bhi[ax]
+        else:
+            v = blo[ax]
+        plo[ax] = v
+        phi[ax] = v
+
+
 @pjit
 def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, out):
     """``out[i]``: two points of leaf i (its centre and 2^n corners) carry labels
@@ -335,20 +358,7 @@ def _straddles(levels, coords, lo, hi, axes, flo, fhi, per, space, g, kb, out):
             _cert_box(coords, i, levels[i], lo, hi, axes, flo, fhi, per, blo, bhi, mid)
             out[i] = False
             for p in range(k):
-                corner = (p - 1) if p > 0 else 2 ** n     # the centre first
-                for j in range(3):
-                    plo[j] = blo[j]
-                    phi[j] = bhi[j]
-                for d in range(n):
-                    ax = axes[d]
-                    if corner == 2 ** n:
-                        v = mid[ax]
-                    elif (corner >> d) & 1:
-                        v = bhi[ax]
-                    else:
-                        v = blo[ax]
-                    plo[ax] = v
-                    phi[ax] = v
+                thin_point(p, axes, blo, bhi, mid, plo, phi)
                 s = _signs(space, plo, phi, plo, g, kb, work)
                 found = False
                 for q in range(p):
