@@ -275,8 +275,9 @@ def _value(bk, k, V, plo, phi):
     raise NotImplementedError("called from kernels only")
 
 
-def _mid_tables(bk, plo, phi):
-    """Scratch for a second box's :func:`_prepare` (the midpoint's tables)."""
+def _mid_tables(bk, plo, phi, nv):
+    """Scratch for a second box's :func:`_prepare` (the midpoint's tables): rows
+    ``nv:`` of tables from :func:`power_tables`, new arrays for smaller ones."""
     raise NotImplementedError("called from kernels only")
 
 
@@ -311,14 +312,26 @@ def _value_impl(bk, k, V, plo, phi):
 
 
 @overload(_mid_tables, jit_options=JIT_OPTIONS, inline="always")
-def _mid_tables_impl(bk, plo, phi):
+def _mid_tables_impl(bk, plo, phi, nv):
     if len(bk) > 6:
-        def impl(bk, plo, phi):
+        def impl(bk, plo, phi, nv):
             return plo, phi
     else:
-        def impl(bk, plo, phi):
+        def impl(bk, plo, phi, nv):
+            if plo.shape[0] >= 2 * nv:
+                return plo[nv:], phi[nv:]
             return np.empty_like(plo), np.empty_like(phi)
     return impl
+
+
+@jit
+def power_tables(nv, dmax):
+    """Scratch ``(plo, phi)`` of the enclosures over ``nv`` variables of a bank
+    of degree ``dmax`` (:func:`_ev`): power tables of a box in rows ``:nv`` (or
+    the compiled row kernel's result in row 0), and in rows ``nv:`` the
+    midpoint's of :func:`centred_form`, which would otherwise allocate them per
+    call for an interpreted bank."""
+    return np.empty((2 * nv, dmax + 1)), np.empty((2 * nv, dmax + 1))
 
 
 # inlined (Numba IR), as are the overloads above: a call passing the bank tuple
@@ -388,13 +401,14 @@ def _angle_of(cq, sq):
 
 
 @jit
-def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q):
+def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q, M):
     """Enclose the joints of a working mode over the pose box in ``V``.
 
     ``branches[i]`` is the sign of ``dF_i/dq_i`` of leg ``i`` in the mode.
     ``X`` (dof x 2) is the pose box. Fills the joint rows of ``V`` and ``Q``
     (the joint variables' intervals, angles as angles); returns +1 if every leg has its solution inside its
     domain over the whole box, -1 if some leg has none anywhere, 0 if undecided.
+    ``M`` (as ``V``) is scratch: the box's centre.
 
     The closed-form enclosure over the whole box is wide (the formulas repeat
     the pose variables); where every leg closes on the box it is intersected
@@ -405,7 +419,7 @@ def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q):
     dof = ints[H_DOF]
     base = H_RED + ints[H_NRED] * R_STRIDE
     verdict = 1
-    M = V.copy()
+    M[:, :] = V
     for j in range(dof):
         m = 0.5 * (X[j, 0] + X[j, 1])
         set_variable(M, roles, owner, j, m, m)
@@ -498,7 +512,7 @@ def centred_form(bk, k, grad, V, M, B, plo, phi):
     nat = _value(bk, k, V, plo, phi)
     if nat[0] > 0.0 or nat[1] < 0.0:
         return nat
-    mlo, mhi = _mid_tables(bk, plo, phi)
+    mlo, mhi = _mid_tables(bk, plo, phi, V.shape[0])
     _prepare(bk, M, mlo, mhi)
     mv = _value(bk, k, M, mlo, mhi)
     for j in range(B.shape[0]):
@@ -528,10 +542,11 @@ def _pose_from_piece(bk, ints, roles, owner, r, V, plo, phi):
 
 
 @jit
-def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred):
+def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred, W):
     """One piece of the fibre test: 1 proved (no root, or one simple root with
     det A and the leg signs proved non-zero), 0 split it, 2 split it or ask the
-    equations (:func:`no_singular_solution`): D may vanish on it."""
+    equations (:func:`no_singular_solution`): D may vanish on it. ``W`` (as
+    ``V``) is scratch: the pose on the piece."""
     # Rejected (measured on the RPR-2PRR's depth-7 joint boxes that reach the test):
     # piece forms (G and dG grouped by the reduced variable's monomials, their
     # coefficients enclosed once per box, tried before the centred form) and a
@@ -562,7 +577,7 @@ def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred
     # (G = Nx^2 + Ny^2 there). So det A keeps its sign along the root over the box.
     if ints[o + 6] == 1 and not check_modes:
         return 1
-    W = V.copy()
+    W[:, :] = V
     if not _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi):
         return 0
     da = _ev(bk, ints[H_DETA], W, plo, phi)
@@ -595,24 +610,25 @@ def _all_nonzero(bk, first, count, V, M, B, plo, phi):
 
 
 @jit
-def det_a_over_pose(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, B):
+def det_a_over_pose(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, B, fw):
     """Reach and det A over the pose box ``X`` (dof x 2) in a working mode.
 
     Fills the pose and joint rows of ``V`` (the joints from :func:`ik_box`) and
     ``B`` (the box of every mechanism variable). Returns ``(reach, da, finite,
     M)``: the :func:`ik_box` verdict, the enclosure of det A (centred when the
     joints' intervals are finite, natural otherwise; NaN when not reached),
-    whether they are, and the midpoint enclosures ``M`` of the centred form.
+    whether they are, and the midpoint enclosures ``M`` of the centred form
+    (an array of the scratch ``fw``, :func:`fibre_work`).
     """
     dof = ints[H_DOF]
+    Q, M = fw[7], fw[8]
     for j in range(dof):
         set_variable(V, roles, owner, j, X[j, 0], X[j, 1])
     B[:, :] = 0.0
-    Q = np.empty((dof, 2))
     for j in range(dof):
         B[j, 0], B[j, 1] = X[j, 0], X[j, 1]
-    M = V.copy()
-    reach = ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q)
+    M[:, :] = V
+    reach = ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q, fw[6])
     if reach != 1:
         return reach, (math.nan, math.nan), False, M
     # the joints' box from the inverse kinematics: the centred form needs finite
@@ -622,7 +638,7 @@ def det_a_over_pose(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, B)
         B[dof + j, 0], B[dof + j, 1] = Q[j, 0], Q[j, 1]
         if not (math.isfinite(Q[j, 0]) and math.isfinite(Q[j, 1])):
             finite = False
-    M = V.copy()
+    M[:, :] = V
     if finite:
         for j in range(2 * dof):
             mid = 0.5 * (B[j, 0] + B[j, 1])
@@ -666,7 +682,7 @@ FULL_SYSTEM_BUDGET = 3000
 
 
 @jit
-def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi):
+def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi, W, stack):
     """Prove that the equations have no singular solution (det A = 0) with the
     pose in the (x, y) domain and the rest of ``V`` (a phi piece, the joints).
 
@@ -675,10 +691,10 @@ def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi):
     reduced polynomial cannot: where D vanishes, G has double roots that are
     not solutions, while the mechanism's count changes only at a singular
     solution (its solutions move continuously otherwise, and stay in the
-    bounded pose domain).
+    bounded pose domain). ``W`` (as ``V``) and ``stack`` (at least 2 x 4:
+    its depth bounds the search) are scratch.
     """
-    W = V.copy()
-    stack = np.empty((64, 4))
+    W[:, :] = V
     stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = lo[0], hi[0], lo[1], hi[1]
     n = 1
     used = 0
@@ -734,10 +750,19 @@ def fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
 
 @jit
 def fibre_work(V, B):
-    """Scratch of :func:`fibre_test_in` for boxes of ``V``'s and ``B``'s shapes:
-    (B, V, V copies, the stack of pieces)."""
+    """Scratch of the box tests of this module for boxes of ``V``'s and ``B``'s
+    shapes, built once per block of boxes (no allocation per box):
+
+    0-3. :func:`fibre_test_in`'s box (as ``B``), midpoint and piece (as ``V``)
+         and its stack of pieces;
+    4-5. the pose on a piece (as ``V``; :func:`_piece_ok`, then
+         :func:`no_singular_solution`) and the latter's stack of cells;
+    6-8. :func:`det_a_over_pose`'s: the pose box's centre (:func:`ik_box`), the
+         joints' box (dof x 2) and the midpoint enclosures it returns.
+    """
     return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
-            np.empty((64 + FIBRE_PIECES, 2)))
+            np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 4)),
+            np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V))
 
 
 @jit
@@ -761,7 +786,7 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
     o = H_RED + r * R_STRIDE
     var = ints[o]
     centred = not math.isnan(B[0, 0])
-    Bw, M, W, stack = fw
+    Bw, M, W, stack = fw[0], fw[1], fw[2], fw[3]
     Bw[:, :] = B
     M[:, :] = V
     if centred:
@@ -797,11 +822,12 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
             pm = 0.5 * (p0 + p1)
             set_variable(M, roles, owner, var, pm, pm)
         verdict = _piece_ok(bk, ints, roles, owner, r, W, plo, phi, check_modes, M, Bw,
-                            centred)
+                            centred, fw[4])
         if verdict == 1:
             continue
         if verdict == 2 and p1 - p0 < FULL_SYSTEM_WIDTH * span:
-            if no_singular_solution(bk, ints, roles, owner, lo, hi, W, plo, phi):
+            if no_singular_solution(bk, ints, roles, owner, lo, hi, W, plo, phi, fw[4],
+                                    fw[5]):
                 continue
             return False
         if p1 - p0 < FIBRE_MIN_WIDTH * span or n + 2 > stack.shape[0]:

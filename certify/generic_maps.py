@@ -222,7 +222,8 @@ def _disc_changes(bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd
 
 @jit
 def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, budget,
-             whole, odd, V, M, B, W, plo, phi, res, resm, stack, c, blo, bhi, modes, acc, out):
+             whole, odd, V, M, B, W, plo, phi, res, resm, stack, c, blo, bhi, modes, acc, fw,
+             out):
     """Proofs of one joint leaf (module notes): ``out[0]`` 1 when the DKP count
     is proved constant, ``out[1:4]`` the proved mode signs (0 not proved).
 
@@ -241,8 +242,8 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
             ok = ints[fb.H_NDISC] > 0 and fb.disc_test(bk, ints, V, M, B, plo, phi)
             if not ok and not (ints[fb.H_NDISC] > 0 and _disc_changes(
                     bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd)):
-                ok = fb.fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False,
-                                   budget, B)
+                ok = fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False,
+                                      budget, B, fw)
             if ok:
                 out[0] = 1
                 for j in range(3):
@@ -312,8 +313,8 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
             _sub_box(llo, lhi, axes, k, c, blo, bhi)
             B[:, :] = 0.0
             _set_joints(roles, owner, ndof, blo, bhi, V, M, B)
-            if k > 0 and fb.fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False,
-                                       budget, B):
+            if k > 0 and fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi,
+                                          False, budget, B, fw):
                 _block(res, K, k, c, n, 1)
             elif k < K:
                 top = _push_children(stack, top, k, c, n)
@@ -332,7 +333,7 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
 # --- kernels: workspace boxes --------------------------------------------------------
 @jit
 def _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo, phi, B, X,
-             Q, fibre, budget, use_sc, strong, eb, etab, out):
+             fw, tw, fibre, budget, use_sc, strong, eb, etab, out):
     """reach, det A sign and the DKP proof level (``out``) on one pose box.
 
     As the fast map's test (:func:`octree.generic` ``_box_bits``): the joints of
@@ -344,36 +345,22 @@ def _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo,
     the legs' signs. Level 1: the counts per det A sign only: a quadratic
     reduction (:func:`_two_roots`), the factors of the DKP discriminant
     excluding 0 on the joints' box, or the fibre test without the legs' signs
-    (where the mode is a function of the joints these give level 2). ``fibre``: the fibre test may run; ``strong``: only level 2
-    is sought.
+    (where the mode is a function of the joints these give level 2). ``fibre``:
+    the fibre test may run; ``strong``: only level 2 is sought. ``fw``
+    (:func:`certify.fibre.fibre_work`) and ``tw`` (:func:`two_roots_work`):
+    scratch.
     """
     out[0] = 0
     out[1] = 0
     out[2] = 0
     jm = ints[fb.H_JMODES] == 1
     for j in range(ndof):
-        fb.set_variable(V, roles, owner, j, blo[j], bhi[j])
-    B[:, :] = 0.0
-    for j in range(ndof):
         X[j, 0], X[j, 1] = blo[j], bhi[j]
-        B[j, 0], B[j, 1] = blo[j], bhi[j]
-    reach = fb.ik_box(bk, ints, roles, owner, dlo, dhi, branches, V, plo, phi, X, Q)
+    reach, da, finite, M = fb.det_a_over_pose(bk, ints, roles, owner, dlo, dhi, branches, V,
+                                              plo, phi, X, B, fw)
     out[0] = reach
     if reach != 1:
         return
-    finite = True
-    for j in range(ndof):
-        B[ndof + j, 0], B[ndof + j, 1] = Q[j, 0], Q[j, 1]
-        if not (math.isfinite(Q[j, 0]) and math.isfinite(Q[j, 1])):
-            finite = False
-    M = V.copy()
-    if finite:
-        for j in range(2 * ndof):
-            mid = 0.5 * (B[j, 0] + B[j, 1])
-            fb.set_variable(M, roles, owner, j, mid, mid)
-        da = fb.centred_form(bk, ints[fb.H_DETA], ints[fb.H_DETA] + 1, V, M, B, plo, phi)
-    else:
-        da = fb._ev(bk, ints[fb.H_DETA], V, plo, phi)
     if da[0] > 0.0:
         out[1] = 1
     elif da[1] < 0.0:
@@ -384,7 +371,7 @@ def _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo,
         out[2] = 2
         return
     if (jm or not strong) and _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X,
-                                             plo, phi):
+                                             plo, phi, tw):
         out[2] = 2 if jm else 1
         return
     if (jm or not strong) and finite and ints[fb.H_NDISC] > 0 and \
@@ -395,21 +382,19 @@ def _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo,
         return
     if not finite:
         B[0, 0] = math.nan      # natural form only
-    if fb.fibre_test(bk, ints, roles, owner, dlo, dhi, V, plo, phi, strong and not jm,
-                     budget, B):
+    if fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, strong and not jm,
+                        budget, B, fw):
         out[2] = 2 if (strong or jm) else 1
 
 
 @jit
-def _composed(eb, row, nd, V, W, G, X):
+def _composed(eb, row, nd, V, W, G, X, plo, phi):
     """Enclosure of ``P(q(X))`` over the pose box ``X`` for the extra-bank row
     ``row`` (P, then its nd joint derivatives): the natural enclosure over the
     joints' box ``V`` intersected with the mean-value form through the joints
     ``W`` of the box's centre, ``P(q(m)) + sum_j (sum_i dP/dq_i(V) dq_i/dX_j) (X_j - m_j)``
-    (``G[i, j]`` encloses ``dq_i/dX_j``; NaN first entry: natural form only)."""
-    nv = V.shape[0]
-    plo = np.empty((nv, eb[4] + 1))
-    phi = np.empty((nv, eb[4] + 1))
+    (``G[i, j]`` encloses ``dq_i/dX_j``; NaN first entry: natural form only).
+    ``plo, phi``: the extra bank's power tables (scratch)."""
     nat = fb.enclose(eb[0], eb[1], eb[2], eb[3], row, V, plo, phi, eb[4])
     if math.isnan(G[0, 0, 0]) or nat[0] > 0.0 or nat[1] < 0.0:
         return nat
@@ -427,7 +412,16 @@ def _composed(eb, row, nd, V, W, G, X):
 
 
 @jit
-def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi):
+def two_roots_work(eb, nv, ndof):
+    """Scratch of :func:`_two_roots`, built once per block of boxes: ``G``
+    (ndof x ndof x 2), the centre's joints (nv x 2) and the extra bank's power
+    tables."""
+    return (np.empty((ndof, ndof, 2)), np.empty((nv, 2)), np.empty((nv, eb[4] + 1)),
+            np.empty((nv, eb[4] + 1)))
+
+
+@jit
+def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi, tw):
     """A reduction of degree 2 with a joint-only D (a 2-DOF mechanism's), definite,
     whose leading coefficient and D exclude 0 on the joints of the pose box.
 
@@ -439,14 +433,16 @@ def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi)
     ``etab`` lists the reductions (and their rows in the extra bank ``eb``);
     D and the leading coefficient are enclosed as functions of the pose
     (:func:`_composed`), which stays tight where the joints' box is wide.
+    ``tw`` (:func:`two_roots_work`): scratch.
     """
     if etab.shape[0] == 0:
         return False
     base = fb.H_RED + ints[fb.H_NRED] * fb.R_STRIDE
     nleg = ints[fb.H_NLEG]
     # dq_i/dX_j = -(dF_i/dX_j) / (dF_i/dq_i) over the box, and the centre's joints
-    G = np.zeros((ndof, ndof, 2))
-    W = V.copy()
+    G, W, eplo, ephi = tw
+    G[:, :, :] = 0.0
+    W[:, :] = V
     for j in range(ndof):
         m = 0.5 * (X[j, 0] + X[j, 1])
         fb.set_variable(W, roles, owner, j, m, m)
@@ -475,10 +471,10 @@ def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi)
         G[0, 0, 0] = math.nan
     for k in range(etab.shape[0]):
         row = etab[k, 1]
-        D = _composed(eb, row, ndof, V, W, G, X)
+        D = _composed(eb, row, ndof, V, W, G, X, eplo, ephi)
         if not (D[0] > 0.0 or D[1] < 0.0):
             continue
-        lc = _composed(eb, row + 1 + ndof, ndof, V, W, G, X)
+        lc = _composed(eb, row + 1 + ndof, ndof, V, W, G, X, eplo, ephi)
         if lc[0] > 0.0 or lc[1] < 0.0:
             return True
     return False
@@ -486,8 +482,8 @@ def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi)
 
 @jit
 def _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K, budget,
-             use_sc, strong, whole, eb, etab, V, plo, phi, B, X, Q, rr, rs, rd, stack, c, blo,
-             bhi, node, out):
+             use_sc, strong, whole, eb, etab, V, plo, phi, B, X, fw, tw, rr, rs, rd, stack, c,
+             blo, bhi, node, out):
     """Proofs of one workspace leaf: ``out`` = reach (+1, -1, 0), det A sign
     (0 not proved), DKP proof level (:func:`_ws_node`; the lowest over the
     sub-boxes, 0 not proved); ``whole`` as in :func:`_jt_leaf`."""
@@ -498,7 +494,7 @@ def _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K
             c[d] = 0
         _sub_box(llo, lhi, axes, 0, c, blo, bhi)
         _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo, phi, B,
-                 X, Q, True, budget, use_sc, strong, eb, etab, node)
+                 X, fw, tw, True, budget, use_sc, strong, eb, etab, node)
         if node[0] == -1 or (node[0] == 1 and node[1] != 0 and node[2] >= need_level):
             out[0] = node[0]
             out[1] = node[1] if node[0] == 1 else 0
@@ -526,7 +522,7 @@ def _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K
             c[d] = stack[top, 1 + d]
         _sub_box(llo, lhi, axes, k, c, blo, bhi)
         _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo, phi, B,
-                 X, Q, False, budget, use_sc, strong, eb, etab, node)
+                 X, fw, tw, False, budget, use_sc, strong, eb, etab, node)
         if node[0] == -1:
             seen_out = True
             _block(rr, K, k, c, n, -1)
@@ -574,7 +570,7 @@ def _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K
             continue
         _sub_box(llo, lhi, axes, k, c, blo, bhi)
         _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo, phi, B,
-                 X, Q, k > 0, budget, use_sc, strong, eb, etab, node)
+                 X, fw, tw, k > 0, budget, use_sc, strong, eb, etab, node)
         if node[0] == 1 and node[1] != 0 and node[2] >= need_level:
             _block(rd, K, k, c, n, node[2])
         elif k < K:
@@ -602,11 +598,11 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
         V = np.zeros((nv, 2))
         M = np.zeros((nv, 2))
         W = np.zeros((nv, 2))
-        plo = np.empty((nv, bk[4] + 1))
-        phi = np.empty((nv, bk[4] + 1))
+        plo, phi = fb.power_tables(nv, bk[4])
         B = np.zeros((2 * ndof, 2))
         X = np.zeros((ndof, 2))
-        Q = np.zeros((ndof, 2))
+        fw = fb.fibre_work(V, B)
+        tw = two_roots_work(eb, nv, ndof)
         r1 = np.zeros(ncell, dtype=np.int8)
         r2 = np.zeros(ncell, dtype=np.int8)
         r3 = np.zeros(ncell, dtype=np.int8)
@@ -629,12 +625,12 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
             res[:] = 0
             if space == WORKSPACE:
                 _ws_leaf(bk, ints, roles, owner, dlo, dhi, branches, ndof, llo, lhi, axes, K,
-                         budget, use_sc, strong, whole[i], eb, etab, V, plo, phi, B, X, Q, r1,
-                         r2, r3, stack, c, blo, bhi, node, res)
+                         budget, use_sc, strong, whole[i], eb, etab, V, plo, phi, B, X, fw, tw,
+                         r1, r2, r3, stack, c, blo, bhi, node, res)
             else:
                 _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K,
                          budget, whole[i], odd, V, M, B, W, plo, phi, r1, r2, stack, c, blo,
-                         bhi, modes, acc, res)
+                         bhi, modes, acc, fw, res)
             for j in range(4):
                 out[i, j] = res[j]
 
@@ -652,11 +648,11 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
         # scratch per block of leaves, zeroed per leaf as it was allocated per leaf
         V = np.zeros((nv, 2))
         M = np.zeros((nv, 2))
-        plo = np.empty((nv, bk[4] + 1))
-        phi = np.empty((nv, bk[4] + 1))
+        plo, phi = fb.power_tables(nv, bk[4])
         B = np.zeros((2 * ndof, 2))
         X = np.zeros((ndof, 2))
-        Q = np.zeros((ndof, 2))
+        fw = fb.fibre_work(V, B)
+        tw = two_roots_work(eb, nv, ndof)
         llo = np.empty(3)
         lhi = np.empty(3)
         plo3 = np.empty(3)
@@ -666,7 +662,7 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
         modes = np.zeros(3, dtype=np.int64)
         seen = np.zeros((2 ** n + 1, 3), dtype=np.int64)
         for i in range(blk * 64, min(nb, (blk + 1) * 64)):
-            for arr in (V, M, B, X, Q):
+            for arr in (V, M, B, X):
                 arr[:, :] = 0.0
             node[:] = 0
             modes[:] = 0
@@ -679,7 +675,7 @@ def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, rol
                 thin_point(p, axes, llo, lhi, mid3, plo3, phi3)
                 if space == WORKSPACE:
                     _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, plo3, phi3, V,
-                             plo, phi, B, X, Q, False, 0, False, False, eb, etab, node)
+                             plo, phi, B, X, fw, tw, False, 0, False, False, eb, etab, node)
                     s0, s1, s2 = node[0], node[1] if node[0] == 1 else 0, 0
                 else:
                     _set_joints(roles, owner, ndof, plo3, phi3, V, M, B)

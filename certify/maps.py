@@ -236,8 +236,9 @@ def fibre_scratch(froles, fints, fdmax):
     nv = froles.shape[0]
     V = np.zeros((nv, 2))
     B = np.zeros((2 * fints[fb.H_DOF], 2))
-    return (V, B, np.empty((nv, fdmax + 1)), np.empty((nv, fdmax + 1)),
-            (np.empty((3, 8)), np.empty((8, 3), dtype=np.int64)), fb.fibre_work(V, B))
+    plo, phi = fb.power_tables(nv, fdmax)
+    return (V, B, plo, phi, (np.empty((3, 8)), np.empty((8, 3), dtype=np.int64)),
+            fb.fibre_work(V, B))
 
 
 @jit

@@ -251,11 +251,10 @@ def _pose_piece(bk, ints, roles, owner, lo, hi, branches, X):
     """(reach, sign of det A) over the pose box X in a working mode (0: not proved)."""
     nv = roles.shape[0]
     V = np.zeros((nv, 2))
-    plo = np.empty((nv, bk[4] + 1))
-    phi = np.empty((nv, bk[4] + 1))
+    plo, phi = fibre.power_tables(nv, bk[4])
     B = np.zeros((lo.shape[0], 2))
     reach, da, finite, M = fibre.det_a_over_pose(bk, ints, roles, owner, lo, hi, branches,
-                                                 V, plo, phi, X, B)
+                                                 V, plo, phi, X, B, fibre.fibre_work(V, B))
     if reach != 1:
         return reach, 0
     return 1, ia.sign(da)

@@ -293,8 +293,7 @@ def _excludes(boxes, bk, ks, unk, roles, owner, V0, M0, B0, first, out):
         V = np.empty_like(V0)
         M = np.empty_like(M0)
         B = np.empty_like(B0)
-        plo = np.empty((nv, dm))
-        phi = np.empty((nv, dm))
+        plo, phi = fb.power_tables(nv, dm - 1)
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             _setup(boxes[i], unk, roles, owner, V0, M0, B0, V, M, B)
             done = False

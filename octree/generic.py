@@ -40,6 +40,7 @@ from certify.labels import J_DKP, J_FULL, J_MODE, W_FULL, W_REACH, W_SP, decode
 from .labels import _box, add_distinct, corner
 from .maps import Map
 from .regions import components
+from .roots import poly_roots, roots_work
 from .spaces import JOINT, WORKSPACE, Region
 from .subdivision import check_depth, subdivide
 
@@ -73,8 +74,24 @@ def _fill(v, roles, owner, var, value):
 
 
 @jit
-def _solutions(bk, ints, roles, owner, lo, hi, v, sign_out, legs_out):
-    """DKP solutions of the joint point in ``v``: count; det A sign and leg signs of each."""
+def point_work(ints, nv):
+    """Scratch of the point labels (:func:`_point_code`), built once per block of
+    points: the variables' values at the point and at a solution (``nv``), the
+    reduced polynomial's coefficients and roots with :func:`octree.roots.roots_work`,
+    the real roots kept, and each solution's det A sign and leg signs."""
+    deg = 1
+    for k in range(ints[fb.H_NRED]):
+        deg = max(deg, ints[fb.H_RED + k * fb.R_STRIDE + 9])
+    return (np.zeros(nv), np.zeros(nv), np.zeros(deg + 1), np.zeros(deg, dtype=np.complex128),
+            roots_work(deg), np.zeros(MAX_ROOTS), np.zeros(MAX_ROOTS, dtype=np.int64),
+            np.zeros((MAX_ROOTS, max(ints[fb.H_NLEG], 1)), dtype=np.int64))
+
+
+@jit
+def _solutions(bk, ints, roles, owner, lo, hi, v, pw):
+    """DKP solutions of the joint point in ``v``: their count; det A sign and leg
+    signs of each in ``pw[6]``, ``pw[7]`` (``pw``: :func:`point_work`)."""
+    w, c, zs, rw, values, sign_out, legs_out = pw[1], pw[2], pw[3], pw[4], pw[5], pw[6], pw[7]
     dof = ints[fb.H_DOF]
     nred = ints[fb.H_NRED]
     # the reduction with the largest |D| here (joint-free D: the first)
@@ -88,7 +105,6 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, sign_out, legs_out):
                 best, r = dv, k
     o = fb.H_RED + r * fb.R_STRIDE
     var, co, deg = ints[o], ints[o + 8], ints[o + 9]
-    c = np.empty(deg + 1)
     for k in range(deg + 1):
         c[k] = _pval(bk, co + k, v)
     scale = 0.0
@@ -97,11 +113,10 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, sign_out, legs_out):
     top = deg
     while top > 0 and abs(c[top]) <= 1e-14 * scale:
         top -= 1
-    values = np.empty(MAX_ROOTS)
     n = 0
     if top > 0:
-        roots = np.roots(c[top::-1].astype(np.complex128))
-        for z in roots:
+        for i in range(poly_roots(c, top, zs, rw)):
+            z = zs[i]
             if abs(z.imag) <= 1e-7 * (1.0 + abs(z.real)):
                 val = 2.0 * math.atan(z.real) if dof == 3 else z.real
                 if n < MAX_ROOTS:
@@ -110,7 +125,7 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, sign_out, legs_out):
     if dof == 3 and top < deg:
         values[n] = math.pi   # the degree dropped: a root at t = infinity
         n += 1
-    w = v.copy()
+    w[:] = v
     count = 0
     nleg = ints[fb.H_NLEG]
     base = fb.H_RED + nred * fb.R_STRIDE
@@ -147,13 +162,13 @@ def _row0(roles, owner, var):
 
 
 @jit
-def _joint_code(bk, ints, roles, owner, lo, hi, msign, q, ndof):
-    v = np.zeros(roles.shape[0])
+def _joint_code(bk, ints, roles, owner, lo, hi, msign, q, ndof, pw):
+    v = pw[0]
+    v[:] = 0.0
     for j in range(ndof):
         _fill(v, roles, owner, ndof + j, q[j])
-    signs = np.empty(MAX_ROOTS, dtype=np.int64)
-    legs = np.empty((MAX_ROOTS, ints[fb.H_NLEG]), dtype=np.int64)
-    n = _solutions(bk, ints, roles, owner, lo, hi, v, signs, legs)
+    n = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
+    signs = pw[6]
     pos = 0
     for k in range(n):
         if signs[k] > 0:
@@ -211,18 +226,18 @@ def _ik_point(bk, ints, roles, owner, lo, hi, branches, v):
 
 
 @jit
-def _ws_code(bk, ints, roles, owner, lo, hi, branches, X, ndof):
-    v = np.zeros(roles.shape[0])
+def _ws_code(bk, ints, roles, owner, lo, hi, branches, X, ndof, pw):
+    v = pw[0]
+    v[:] = 0.0
     for j in range(ndof):
         _fill(v, roles, owner, j, X[j])
     if not _ik_point(bk, ints, roles, owner, lo, hi, branches, v):
         return 0
     da = _pval(bk, ints[fb.H_DETA], v)
     sp = 1 if da > 0 else -1
-    signs = np.empty(MAX_ROOTS, dtype=np.int64)
     nleg = ints[fb.H_NLEG]
-    legs = np.empty((MAX_ROOTS, nleg), dtype=np.int64)
-    n = _solutions(bk, ints, roles, owner, lo, hi, v, signs, legs)
+    n = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
+    signs, legs = pw[6], pw[7]
     inside = 0
     base = fb.H_RED + ints[fb.H_NRED] * fb.R_STRIDE
     for k in range(n):
@@ -238,10 +253,11 @@ def _ws_code(bk, ints, roles, owner, lo, hi, branches, X, ndof):
 
 
 @jit
-def _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, p, ndof):
+def _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, p, ndof, pw):
+    """Label code of the point ``p`` (``pw``: :func:`point_work`)."""
     if space == WORKSPACE:
-        return _ws_code(bk, ints, roles, owner, lo, hi, branches, p, ndof)
-    return _joint_code(bk, ints, roles, owner, lo, hi, msign, p, ndof)
+        return _ws_code(bk, ints, roles, owner, lo, hi, branches, p, ndof, pw)
+    return _joint_code(bk, ints, roles, owner, lo, hi, msign, p, ndof, pw)
 
 
 # --- box classification --------------------------------------------------------
@@ -254,7 +270,7 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
         for j in range(ndof):
             X[j, 0], X[j, 1] = blo[j], bhi[j]
         reach, da, finite, M = fb.det_a_over_pose(bk, ints, roles, owner, lo, hi, branches,
-                                                  V, plo, phi, X, B)
+                                                  V, plo, phi, X, B, fw)
         if reach == -1:
             return W_FULL
         if reach == 0:
@@ -316,8 +332,7 @@ def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owne
         bhi = np.empty(3)
         c = np.empty(3)
         V = np.zeros((nv, 2))
-        plo = np.empty((nv, bk[4] + 1))
-        phi = np.empty((nv, bk[4] + 1))
+        plo, phi = fb.power_tables(nv, bk[4])
         B = np.zeros((2 * ndof, 2))
         X = np.empty((ndof, 2))
         M = np.empty((nv, 2))
@@ -339,18 +354,19 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
         bhi = np.empty(3)
         c = np.empty(3)
         p = np.empty(3)
+        pw = point_work(ints, roles.shape[0])
         for i in range(blk * 256, min(nb, (blk + 1) * 256)):
             _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             out[i, :] = -1
             out[i, 0] = _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, c,
-                                    ndof)
+                                    ndof, pw)
             if not corners:
                 continue
             m = 1
             for k in range(2 ** nax):
                 corner(c, blo, bhi, axes, k, p)
                 m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
-                                                        branches, msign, p, ndof))
+                                                        branches, msign, p, ndof, pw))
 
 
 # --- the Python face -------------------------------------------------------------
