@@ -714,11 +714,12 @@ def _domain_cells(bk, ints, roles, owner, nvar, box, scale, budget):
     phi = np.empty((nv, bk[4] + 1))
     stack = np.empty((256, nvar, 2))
     stack[0] = box
+    cell = np.empty((nvar, 2))        # the popped cell (a copy per cell before)
     top = 1
     used = 0
     while top > 0:
         top -= 1
-        cell = stack[top].copy()
+        cell[:, :] = stack[top]
         used += 1
         if used > budget:
             return False

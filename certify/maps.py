@@ -616,14 +616,16 @@ def _prove_counts(m, ok, graph, prover=None, signs=None):
             if v is not None:
                 count_of[int(cid)] = v
                 break
-    count = np.full(L, -1, dtype=np.int8)
-    detail = np.full((L, 2), -1, dtype=np.int8)
+    # one pass over the leaves: each component's (count, detail) by its id (a
+    # mask per component cost O(components x leaves))
+    table = np.full((int(comp.max()) + 2 if L else 1, 3), -1, dtype=np.int8)
     for cid, v in count_of.items():
         n, d = prover.fill(v)
-        at = comp == cid
-        count[at] = n
-        detail[at] = d
-    return count, detail, len(ids), len(count_of)
+        table[cid, 0] = n
+        table[cid, 1:] = d
+    row = table[comp]           # comp -1 (not ok) reads the last row: all -1
+    return (np.ascontiguousarray(row[:, 0]), np.ascontiguousarray(row[:, 1:]), len(ids),
+            len(count_of))
 
 
 class PaperProver:

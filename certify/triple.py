@@ -313,8 +313,7 @@ def _values(box, bk, ks, unk, roles, owner, V0, M0, B0):
     V = np.empty_like(V0)
     M = np.empty_like(M0)
     B = np.empty_like(B0)
-    plo = np.empty((nv, dm))
-    phi = np.empty((nv, dm))
+    plo, phi = fb.power_tables(nv, dm - 1)
     _setup(box, unk, roles, owner, V0, M0, B0, V, M, B)
     out = np.empty((ks.shape[0], 2))
     for i in range(ks.shape[0]):

@@ -122,7 +122,7 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, pw):
                 if n < MAX_ROOTS:
                     values[n] = val
                     n += 1
-    if dof == 3 and top < deg:
+    if dof == 3 and top < deg and n < MAX_ROOTS:
         values[n] = math.pi   # the degree dropped: a root at t = infinity
         n += 1
     w[:] = v
@@ -369,6 +369,22 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
                                                         branches, msign, p, ndof, pw))
 
 
+@pjit
+def _codes_at(P, space, bk, ints, roles, owner, lo, hi, branches, msign, ndof, out):
+    """Label code of each point of ``P`` (N, ndof): the centre label :func:`_codes`
+    gives a zero-width box at the point (the same floats: ``p + 0.5 * (p - p)``,
+    a 2-DOF point padded with 0), in one kernel over all points."""
+    n = P.shape[0]
+    for blk in prange((n + 255) // 256):
+        c = np.zeros(3)
+        pw = point_work(ints, roles.shape[0])
+        for i in range(blk * 256, min(n, (blk + 1) * 256)):
+            for j in range(ndof):
+                c[j] = P[i, j] + 0.5 * (P[i, j] - P[i, j])
+            out[i] = _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, c,
+                                 ndof, pw)
+
+
 # --- the Python face -------------------------------------------------------------
 @dataclass(frozen=True)
 class Design:
@@ -445,18 +461,9 @@ class Pipeline:
         n = self.mechanism.dof
         if P.shape[1] != n:
             raise InputError(f"points must have {n} coordinates")
-        out = np.empty((P.shape[0], 1), dtype=np.int16)
-        axes = np.arange(n, dtype=np.int64)
-        # a point is a level-0 box of zero width: its centre (the box kernels take
-        # three coordinates, so a 2-DOF point is padded)
-        coords = np.zeros((1, n), dtype=np.int64)
-        args = self.args(mode)
-        full = np.zeros(3)
-        for i in range(P.shape[0]):
-            full[:n] = P[i]
-            _codes(coords, 0, P[i], P[i], axes, full, sp, *args, self.msign, n, False,
-                   out[i:i + 1])
-        return out[:, 0]
+        out = np.empty(P.shape[0], dtype=np.int16)
+        _codes_at(P, sp, *self.args(mode), self.msign, n, out)
+        return out
 
     def region(self, space: str, slice_text: str | None) -> Region:
         """The box domain of a space, sliced by ``name=value`` for a 3-DOF mechanism."""

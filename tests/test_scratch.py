@@ -100,3 +100,29 @@ def test_certifier_proofs_of_a_block_are_those_of_each_leaf(name, space, sl, dep
     for k, i in enumerate(leaves):
         assert np.array_equal(p.signs(lv[k:k + 1], co[k:k + 1])[0], signs[k])
         assert p.straddles([i])[0] == strad[k]
+
+
+@pytest.mark.parametrize("name", ["fivebar", "3rpr"])
+def test_point_labels_in_one_kernel_are_zero_width_box_centres(name):
+    from octree.generic import _codes
+    pipe = pipeline(load(name))
+    m = pipe.mechanism
+    rng = np.random.default_rng(9)
+    for space, vars_ in (("workspace", m.pose), ("joint", m.joints)):
+        sp = 0 if space == "workspace" else 1
+        lo = [m.domain(v.name)[0] for v in vars_]
+        hi = [m.domain(v.name)[1] for v in vars_]
+        P = rng.uniform(lo, hi, (200, m.dof))
+        P[0] = 0.0
+        P[1, 0] = -0.0
+        codes = pipe.point_labels(space, P)
+        assert len(set(codes.tolist())) > 1
+        # each point alone: the centre label of a level-0 box of zero width
+        axes = np.arange(m.dof, dtype=np.int64)
+        full = np.zeros(3)
+        one = np.empty((1, 1), dtype=np.int16)
+        for i in range(P.shape[0]):
+            full[:m.dof] = P[i]
+            _codes(np.zeros((1, m.dof), dtype=np.int64), 0, P[i], P[i], axes, full, sp,
+                   *pipe.args(0), pipe.msign, m.dof, False, one)
+            assert codes[i] == one[0, 0]
