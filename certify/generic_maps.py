@@ -77,7 +77,7 @@ from .boxes import JOINT, WORKSPACE
 from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
                      discriminant_factors)
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
-from .maps import leaf_box, thin_point
+from .maps import leaf_box, refuted, thin_point
 from .jit import jit, pjit
 
 #: sub-box levels below a leaf that its proofs may use (2D, 3D)
@@ -1241,13 +1241,7 @@ class MechanismProver:
             checks.append(("DKP count proved different", (n >= 0) & (
                 (lab_n != np.minimum(n, 7)) | (lab_a != np.minimum(a, 7))
                 | (lab_b != np.minimum(b, 7)))))
-        bad = np.zeros(label.shape[0], dtype=bool)
-        reasons = []
-        for why, mask in checks:
-            mask = mask & has & ~bad
-            reasons += [(int(i), why) for i in np.flatnonzero(mask)]
-            bad |= mask
-        return bad, sorted(reasons)
+        return refuted(checks, has)
 
     # ---- straddles ----
     def straddles(self, leaves) -> np.ndarray:

@@ -726,7 +726,14 @@ def _contradictions(space, label, signs, count):
         checks.append(("sin alpha3 sign proved opposite", (s1 != 0) & (s1 != f["s3"])))
         checks.append(("DKP count proved different", (n >= 0) & (
             (f["dkp"] != n) | (f["dkp_pos"] != n // 2) | (f["dkp_neg"] != n // 2))))
-    bad = np.zeros(label.shape[0], dtype=bool)
+    return refuted(checks, has)
+
+
+def refuted(checks, has):
+    """(mask, reasons) of the labelled leaves (``has``) that a check refutes:
+    ``checks`` lists ``(why, mask)``; each leaf is given the first check that
+    refutes it, the reasons sorted by leaf."""
+    bad = np.zeros(has.shape[0], dtype=bool)
     reasons = []
     for why, mask in checks:
         mask = mask & has & ~bad

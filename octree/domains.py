@@ -101,13 +101,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from certify import fibre as fb
 from certify.adjacency import leaf_graph
 from certify.angles import wrap_angle
 from certify.boxes import WORKSPACE
 from certify.labels import fields
 
-from .generic import MAX_ROOTS, Design, _fill, _ik_point, _pval, _row0, pipeline
+from .generic import MAX_ROOTS, Design, _fill, _ik_point, _value_of, dkp_points, pipeline
 from .labels import point_labels
 from .maps import Map
 from .model import MODES, det_a, dkp, ik
@@ -164,78 +163,6 @@ class PaperKinematics:
         return point_labels("workspace", X, geom=self.geom)
 
 
-def _var_value(v, roles, owner, var):
-    """The value of mechanism variable ``var`` in the ring values ``v``."""
-    rows = np.flatnonzero(owner == var)
-    if roles[rows[0]] == fb.ROLE_LENGTH:
-        return float(v[rows[0]])
-    c = v[rows[roles[rows] == fb.ROLE_COS][0]]
-    s = v[rows[roles[rows] == fb.ROLE_SIN][0]]
-    return math.atan2(s, c)
-
-
-def _dkp_point(bk, ints, roles, owner, lo, hi, branches, v, ndof):
-    """The real DKP solutions of the joint point in ``v``, as the fast map's
-    labels count them (:func:`octree.generic._solutions`, the same choices of
-    reduction, root tests and domain checks), each with its pose, det A sign
-    and whether its legs' signs are the working mode's ``branches``.
-
-    Plain Python over the generic kernels' compiled pieces: this module holds
-    no kernel of its own, so that editing it keeps the compiled cache.
-    """
-    nred = ints[fb.H_NRED]
-    r, best = 0, -1.0
-    for k in range(nred):
-        o = fb.H_RED + k * fb.R_STRIDE
-        if ints[o + 7] == 1:
-            dv = abs(_pval(bk, ints[o + 3], v))
-            if dv > best:
-                best, r = dv, k
-    o = fb.H_RED + r * fb.R_STRIDE
-    var, co, deg = int(ints[o]), int(ints[o + 8]), int(ints[o + 9])
-    c = np.array([_pval(bk, co + k, v) for k in range(deg + 1)])
-    scale = float(np.max(np.abs(c)))
-    top = deg
-    while top > 0 and abs(c[top]) <= 1e-14 * scale:
-        top -= 1
-    values = []
-    if top > 0:
-        for z in np.roots(c[top::-1].astype(np.complex128)):
-            if abs(z.imag) <= 1e-7 * (1.0 + abs(z.real)) and len(values) < MAX_ROOTS:
-                values.append(2.0 * math.atan(z.real) if ndof == 3 else float(z.real))
-    if ndof == 3 and top < deg:
-        values.append(math.pi)   # the degree dropped: a root at t = infinity
-    poses, signs, inmode = [], [], []
-    nleg = ints[fb.H_NLEG]
-    base = fb.H_RED + nred * fb.R_STRIDE
-    w = v.copy()
-    for val in values:
-        if ndof == 2 and not (lo[var] <= val <= hi[var]):
-            continue
-        _fill(w, roles, owner, var, val)
-        D = _pval(bk, ints[o + 3], w)
-        if D == 0.0:
-            continue
-        for j in range(2):
-            kk = ints[o + 4 + j]
-            if kk >= 0:
-                _fill(w, roles, owner, j, _pval(bk, kk, w) / D)
-        if ndof == 3 and not (lo[0] <= w[_row0(roles, owner, 0)] <= hi[0]
-                              and lo[1] <= w[_row0(roles, owner, 1)] <= hi[1]):
-            continue
-        poses.append([val if j == var else _var_value(w, roles, owner, j)
-                      for j in range(ndof)])
-        signs.append(1 if _pval(bk, ints[fb.H_DETA], w) > 0 else -1)
-        same = True
-        for i in range(nleg):
-            lo_ = base + i * fb.L_STRIDE
-            if ints[lo_ + 6] == 2:
-                s = 1 if _pval(bk, ints[lo_ + 5], w) > 0 else -1
-                same &= s == branches[i]
-        inmode.append(same)
-    return poses, signs, inmode
-
-
 class MechanismKinematics:
     """Any mechanism through :mod:`octree.generic`: float IK and DKP from the
     derived polynomials (pictures and samples, never proofs)."""
@@ -268,7 +195,7 @@ class MechanismKinematics:
                 _fill(v, roles, owner, j, X[i, j])
             ok[i] = _ik_point(bk, ints, roles, owner, lo, hi, br, v)
             if ok[i]:
-                q[i] = [_var_value(v, roles, owner, self.dof + j) for j in range(self.dof)]
+                q[i] = [_value_of(v, roles, owner, self.dof + j) for j in range(self.dof)]
         return q, ok
 
     def dkp(self, q):
@@ -283,17 +210,9 @@ class MechanismKinematics:
             poses[:, :, 2] = 0.0
         signs = np.zeros((n, MAX_ROOTS))
         inmode = np.zeros((n, MAX_ROOTS), dtype=np.bool_)
-        v = np.zeros(roles.shape[0])
-        for i in range(n):
-            v[:] = 0.0
-            for j in range(self.dof):
-                _fill(v, roles, owner, self.dof + j, Q[i, j])
-            ps, sg, im = _dkp_point(bk, ints, roles, owner, lo, hi, br, v, self.dof)
-            k = count[i] = min(len(ps), MAX_ROOTS)
-            if k:
-                poses[i, :k, :self.dof] = np.array(ps)[:k]
-                signs[i, :k] = sg[:k]
-                inmode[i, :k] = im[:k]
+        # the fast map's own solutions (octree.generic._solutions), one kernel
+        dkp_points(Q, bk, ints, roles, owner, lo, hi, br, self.dof, count, poses, signs,
+                   inmode)
         return count, poses, signs, inmode
 
     def point_labels(self, X):

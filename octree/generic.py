@@ -78,20 +78,51 @@ def point_work(ints, nv):
     """Scratch of the point labels (:func:`_point_code`), built once per block of
     points: the variables' values at the point and at a solution (``nv``), the
     reduced polynomial's coefficients and roots with :func:`octree.roots.roots_work`,
-    the real roots kept, and each solution's det A sign and leg signs."""
+    the real roots kept, and each solution's det A sign, leg signs and pose."""
     deg = 1
     for k in range(ints[fb.H_NRED]):
         deg = max(deg, ints[fb.H_RED + k * fb.R_STRIDE + 9])
     return (np.zeros(nv), np.zeros(nv), np.zeros(deg + 1), np.zeros(deg, dtype=np.complex128),
             roots_work(deg), np.zeros(MAX_ROOTS), np.zeros(MAX_ROOTS, dtype=np.int64),
-            np.zeros((MAX_ROOTS, max(ints[fb.H_NLEG], 1)), dtype=np.int64))
+            np.zeros((MAX_ROOTS, max(ints[fb.H_NLEG], 1)), dtype=np.int64),
+            np.zeros((MAX_ROOTS, ints[fb.H_DOF])))
+
+
+@jit
+def _value_of(v, roles, owner, var):
+    """The value of mechanism variable ``var`` in the ring values ``v`` (an
+    angle from its cos and sin rows)."""
+    c = 0.0
+    s = 0.0
+    for i in range(roles.shape[0]):
+        if owner[i] == var:
+            if roles[i] == fb.ROLE_LENGTH:
+                return v[i]
+            if roles[i] == fb.ROLE_COS:
+                c = v[i]
+            else:
+                s = v[i]
+    return math.atan2(s, c)
+
+
+@jit
+def _in_mode(ints, legs, k, branches):
+    """Are solution ``k``'s signs of the two-branch legs (``legs[k]``) those of
+    the working mode ``branches``?"""
+    base = fb.H_RED + ints[fb.H_NRED] * fb.R_STRIDE
+    for i in range(ints[fb.H_NLEG]):
+        if ints[base + i * fb.L_STRIDE + 6] == 2 and legs[k, i] != branches[i]:
+            return False
+    return True
 
 
 @jit
 def _solutions(bk, ints, roles, owner, lo, hi, v, pw):
-    """DKP solutions of the joint point in ``v``: their count; det A sign and leg
-    signs of each in ``pw[6]``, ``pw[7]`` (``pw``: :func:`point_work`)."""
+    """DKP solutions of the joint point in ``v``: their count; det A sign, leg
+    signs and pose of each in ``pw[6]``, ``pw[7]``, ``pw[8]`` (``pw``:
+    :func:`point_work`)."""
     w, c, zs, rw, values, sign_out, legs_out = pw[1], pw[2], pw[3], pw[4], pw[5], pw[6], pw[7]
+    poses = pw[8]
     dof = ints[fb.H_DOF]
     nred = ints[fb.H_NRED]
     # the reduction with the largest |D| here (joint-free D: the first)
@@ -144,6 +175,8 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, pw):
         if dof == 3 and not (lo[0] <= w[_row0(roles, owner, 0)] <= hi[0]
                              and lo[1] <= w[_row0(roles, owner, 1)] <= hi[1]):
             continue
+        for j in range(dof):
+            poses[count, j] = val if j == var else _value_of(w, roles, owner, j)
         da = _pval(bk, ints[fb.H_DETA], w)
         sign_out[count] = 1 if da > 0 else -1
         for i in range(nleg):
@@ -235,19 +268,11 @@ def _ws_code(bk, ints, roles, owner, lo, hi, branches, X, ndof, pw):
         return 0
     da = _pval(bk, ints[fb.H_DETA], v)
     sp = 1 if da > 0 else -1
-    nleg = ints[fb.H_NLEG]
     n = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
     signs, legs = pw[6], pw[7]
     inside = 0
-    base = fb.H_RED + ints[fb.H_NRED] * fb.R_STRIDE
     for k in range(n):
-        if signs[k] != sp:
-            continue
-        same = True
-        for i in range(nleg):
-            if ints[base + i * fb.L_STRIDE + 6] == 2 and legs[k, i] != branches[i]:
-                same = False
-        if same:
+        if signs[k] == sp and _in_mode(ints, legs, k, branches):
             inside += 1
     return 1 | ((1 if sp > 0 else 0) << 1) | (min(n, 7) << 2) | (min(inside, 7) << 5)
 
@@ -367,6 +392,30 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
                 corner(c, blo, bhi, axes, k, p)
                 m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
                                                         branches, msign, p, ndof, pw))
+
+
+@pjit
+def dkp_points(Q, bk, ints, roles, owner, lo, hi, branches, ndof, count, poses, signs,
+               inmode):
+    """The real DKP solutions of each joint point of ``Q`` (N, ndof), as the
+    labels count them (:func:`_solutions`): ``count`` (N,), ``poses`` (N, K,
+    >= ndof), det A ``signs`` (N, K) and ``inmode`` (N, K): the legs' signs are
+    those of the working mode ``branches``; entries past the count untouched."""
+    n = Q.shape[0]
+    for blk in prange((n + 255) // 256):
+        pw = point_work(ints, roles.shape[0])
+        for i in range(blk * 256, min(n, (blk + 1) * 256)):
+            v = pw[0]
+            v[:] = 0.0
+            for j in range(ndof):
+                _fill(v, roles, owner, ndof + j, Q[i, j])
+            k = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
+            count[i] = k
+            for s in range(k):
+                for j in range(ndof):
+                    poses[i, s, j] = pw[8][s, j]
+                signs[i, s] = pw[6][s]
+                inmode[i, s] = _in_mode(ints, pw[7], s, branches)
 
 
 @pjit

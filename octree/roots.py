@@ -24,7 +24,7 @@ Examples
 >>> out = np.empty(4, dtype=np.complex128)
 >>> c = np.array([-2.0, 0.0, 1.0])          # x^2 - 2, ascending
 >>> n = poly_roots(c, 2, out, rw)
->>> sorted(round(z.real, 12) for z in out[:n])
+>>> sorted(round(float(z.real), 12) for z in out[:n])
 [-1.414213562373, 1.414213562373]
 """
 import llvmlite.binding as ll

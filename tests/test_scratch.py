@@ -126,3 +126,22 @@ def test_point_labels_in_one_kernel_are_zero_width_box_centres(name):
             _codes(np.zeros((1, m.dof), dtype=np.int64), 0, P[i], P[i], axes, full, sp,
                    *pipe.args(0), pipe.msign, m.dof, False, one)
             assert codes[i] == one[0, 0]
+
+
+@pytest.mark.parametrize("name", ["fivebar", "3rpr"])
+def test_dkp_solutions_are_those_the_labels_count(name):
+    from octree.domains import MechanismKinematics
+    from octree.generic import Design
+    m = load(name)
+    pipe = pipeline(m)
+    kin = MechanismKinematics(Design(m, 0))
+    rng = np.random.default_rng(4)
+    lo = [m.domain(v.name)[0] for v in m.joints]
+    hi = [m.domain(v.name)[1] for v in m.joints]
+    Q = rng.uniform(lo, hi, (300, m.dof))
+    count, _, signs, _ = kin.dkp(Q)
+    labels = [pipe.decode(1, c) for c in pipe.point_labels("joint", Q)]
+    assert len(set(count.tolist())) > 1
+    for i, lab in enumerate(labels):
+        assert count[i] == lab["dkp"]
+        assert (signs[i, :count[i]] > 0).sum() == lab["dkp_pos"]
