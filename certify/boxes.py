@@ -178,6 +178,18 @@ def _point(BL, BH, BM, i):
 
 
 @jit
+def _same_ends(lo, hi, lo0, hi0):
+    """Is ``[lo, hi]`` the interval ``[lo0, hi0]``, float for float (signed zeros
+    told apart, NaN never)? The boxes of a level come as each parent's 2^n
+    children, half of which share an angle's interval with the box before them,
+    so the box tests enclose each angle's cos and sin once per run of such boxes:
+    the same floats, at half the calls (they took 0.22 us of a 0.45 us workspace
+    box test)."""
+    return (lo == lo0 and hi == hi0 and math.copysign(1.0, lo) == math.copysign(1.0, lo0)
+            and math.copysign(1.0, hi) == math.copysign(1.0, hi0))
+
+
+@jit
 def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
     """(reach, sp, sc) three-valued signs of workspace boxes ``i < n``, into ``out[i]``.
 
@@ -193,11 +205,17 @@ def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
     VL, VH, ML, MH, OL, OH, QL, QH, GL, GH, idx = sc[:11]
     l2, l3, b = g[0], g[1], g[3]
     m = 0
+    # the enclosures of cos and sin of phi, computed once per run of boxes with one
+    # phi interval (the same floats; _same_ends); likewise at the midpoints below
+    p0, p1 = math.nan, math.nan
+    C = S = (math.nan, math.nan)
     for i in range(n):
         X = (BL[0, i], BH[0, i])
         Y = (BL[1, i], BH[1, i])
-        C = ia.cos((BL[2, i], BH[2, i]))
-        S = ia.sin((BL[2, i], BH[2, i]))
+        if not _same_ends(BL[2, i], BH[2, i], p0, p1):
+            p0, p1 = BL[2, i], BH[2, i]
+            C = ia.cos((p0, p1))
+            S = ia.sin((p0, p1))
         W = ia.add(X, ia.scale(b, C))
         out[i, 1] = 0
         out[i, 2] = 0
@@ -214,6 +232,8 @@ def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
         m += 1
     kb[0](VL, VH, m, kb[1], OL, OH)
     q = 0
+    pm = math.nan
+    Cm = Sm = (math.nan, math.nan)
     for r in range(m):
         i = idx[r]
         if not _finite(OL, OH, 2, r):
@@ -225,8 +245,10 @@ def ws_signs_block(BL, BH, BM, n, g, kb, sc, out):
         if (sp != 0 and scs != 0) or _point(BL, BH, BM, i):
             continue
         # packed to the left (q <= r): the box, its value rows, its midpoint
-        Cm = ia.cos((BM[2, i], BM[2, i]))
-        Sm = ia.sin((BM[2, i], BM[2, i]))
+        if not _same_ends(BM[2, i], BM[2, i], pm, pm):
+            pm = BM[2, i]
+            Cm = ia.cos((pm, pm))
+            Sm = ia.sin((pm, pm))
         for j in range(4):
             VL[j, q] = VL[j, r]
             VH[j, q] = VH[j, r]
@@ -273,21 +295,38 @@ def jt_signs_block(BL, BH, BM, n, g, kb, sc, out):
     through ``y = l2 sin alpha2``, ``K = l3 cos alpha3``) where it straddles 0.
     """
     VL, VH, ML, MH, OL, OH, QL, QH, GL, GH, idx = sc[:11]
+    # the angles' enclosures once per run of boxes with the same interval (as in
+    # ws_signs_block): sin and cos of alpha2, cos and sin of alpha3
+    a0, a1, b0, b1 = math.nan, math.nan, math.nan, math.nan
+    Y = K = (math.nan, math.nan)
+    s2 = s3 = 0
     for i in range(n):
-        Y = ia.scale(g[0], ia.sin((BL[1, i], BH[1, i])))
-        K = ia.scale(g[1], ia.cos((BL[2, i], BH[2, i])))
-        out[i, 0] = ia.sign(ia.cos((BL[1, i], BH[1, i])))
-        out[i, 1] = ia.sign(ia.sin((BL[2, i], BH[2, i])))
+        if not _same_ends(BL[1, i], BH[1, i], a0, a1):
+            a0, a1 = BL[1, i], BH[1, i]
+            Y = ia.scale(g[0], ia.sin((a0, a1)))
+            s2 = ia.sign(ia.cos((a0, a1)))
+        if not _same_ends(BL[2, i], BH[2, i], b0, b1):
+            b0, b1 = BL[2, i], BH[2, i]
+            K = ia.scale(g[1], ia.cos((b0, b1)))
+            s3 = ia.sign(ia.sin((b0, b1)))
+        out[i, 0] = s2
+        out[i, 1] = s3
         VL[0, i], VL[1, i], VL[2, i] = BL[0, i], Y[0], K[0]
         VH[0, i], VH[1, i], VH[2, i] = BH[0, i], Y[1], K[1]
     kb[0](VL, VH, n, kb[1], OL, OH)
     q = 0
+    am, bm = math.nan, math.nan
+    Ym = Km = (math.nan, math.nan)
     for i in range(n):
         out[i, 2] = ia.sign((OL[0, i], OH[0, i]))
         if out[i, 2] != 0 or not _finite(OL, OH, 1, i) or _point(BL, BH, BM, i):
             continue
-        Ym = ia.scale(g[0], ia.sin((BM[1, i], BM[1, i])))
-        Km = ia.scale(g[1], ia.cos((BM[2, i], BM[2, i])))
+        if not _same_ends(BM[1, i], BM[1, i], am, am):
+            am = BM[1, i]
+            Ym = ia.scale(g[0], ia.sin((am, am)))
+        if not _same_ends(BM[2, i], BM[2, i], bm, bm):
+            bm = BM[2, i]
+            Km = ia.scale(g[1], ia.cos((bm, bm)))
         for j in range(3):
             VL[j, q] = VL[j, i]
             VH[j, q] = VH[j, i]
