@@ -339,6 +339,14 @@ def test_a_block_of_boxes_gets_each_box_own_signs(space, rng):
         c = np.column_stack([rng.uniform(0, 4, n), rng.uniform(-np.pi, np.pi, n),
                              rng.uniform(-np.pi, np.pi, n)])
     w = 2.0 ** -rng.integers(0, 12, (n, 3)) * (rng.random((n, 3)) > 0.1)
+    # runs of boxes sharing an angle's interval (as a parent's children do), which
+    # the box tests enclose once per run: the reuse must give each box its own signs
+    for ax in ((2,) if space == 0 else (1, 2)):
+        for i in np.flatnonzero(rng.random(n) < 0.6)[1:]:
+            c[i, ax], w[i, ax] = c[i - 1, ax], w[i - 1, ax]
+            if rng.random() < 0.3:       # the same lower end only (boxes of two levels)
+                d = 0.5 * w[i, ax] + 2.0 ** -8
+                c[i, ax], w[i, ax] = c[i, ax] + d, w[i, ax] + d
     BL, BH = np.ascontiguousarray((c - w).T), np.ascontiguousarray((c + w).T)
     BL[:, 7] = np.nan
     BM = np.ascontiguousarray(c.T)
