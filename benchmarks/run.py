@@ -200,9 +200,11 @@ print(json.dumps({"seconds": dt, "inner": len(p.boxes(PavingInOut.inner)),
 
 def codac_sivia(which, eps):
     """One Codac paving in a fresh process (Codac never frees a paving)."""
-    try:
-        import codac  # noqa: F401
-    except ImportError:
+    # installed, not imported: importing Codac sets this process's rounding mode
+    # upwards, which changed every later map of the suite (the mechanisms' leaf
+    # counts of earlier runs) and which our maps now refuse
+    import importlib.util
+    if importlib.util.find_spec("codac") is None:
         return None
     r = subprocess.run([sys.executable, "-c", CODAC_SCRIPT, which, str(eps)],
                        capture_output=True, text=True, timeout=900)

@@ -24,7 +24,8 @@ alternatives: libm ``nextafter`` (exactly one ulp, but a library call, six
 times slower, and it dominated the cost of every interval product); TwoSum /
 TwoProd error-free transforms, which need an FMA that Numba does not expose
 portably. The FPU rounding mode is never touched (Numba cannot set it, and a
-changed mode would leak into NumPy). Results that are exact by construction (a product with a zero
+changed mode would leak into NumPy), but it is checked: :func:`require_nearest`
+refuses a process whose mode another library changed (maps and certificates call it). Results that are exact by construction (a product with a zero
 factor, the clamps 0 and +-1 of sqrt, sin and cos) are not widened.
 
 sin and cos
@@ -41,8 +42,9 @@ result); arguments beyond 2**40 in magnitude give ``[-1, 1]``.
 import math
 
 import numpy as np
+from numba import prange
 
-from .jit import jit
+from .jit import jit, pjit
 
 EMPTY = (math.nan, math.nan)
 ENTIRE = (-math.inf, math.inf)
@@ -89,6 +91,44 @@ def _up(x):
 #: the public names of the rounding primitive (the kernels here use the short ones)
 round_down = _dn
 round_up = _up
+
+
+# --- the rounding mode the primitive assumes -------------------------------------
+@jit
+def _nearest(one, tiny):
+    # run time operands (no constant folding): 1 + 2^-60 and -1 - 2^-60 round to
+    # +-1 in round-to-nearest only (upwards / downwards they move one float), and
+    # 1 - 2^-60 rounds to 1 (towards zero or downwards it is pred(1))
+    return one + tiny == one and -one - tiny == -one and one - tiny == one
+
+
+@pjit
+def _nearest_threads(one, tiny, out):
+    for i in prange(out.shape[0]):
+        out[i] = _nearest(one, tiny)
+
+
+def require_nearest():
+    """Raise :class:`certify.errors.RoundingModeError` unless this thread and the
+    kernels' worker threads round to nearest.
+
+    :func:`_dn` and :func:`_up` widen a bound computed in round-to-nearest;
+    upwards, ``x - step`` rounds back to ``x``, and a lower bound computed upwards
+    lies above the exact value: every enclosure would be wrong. The mode is a
+    property of each thread (inherited by the threads it starts), and some
+    libraries change it: importing Codac sets it upwards. Checked, not reset:
+    setting it from here would change the other library's arithmetic.
+
+    >>> require_nearest()     # a fresh process rounds to nearest
+    """
+    from .errors import RoundingModeError
+    out = np.zeros(64, dtype=np.bool_)
+    _nearest_threads(1.0, 2.0 ** -60, out)
+    if not (_nearest(1.0, 2.0 ** -60) and out.all()):
+        raise RoundingModeError(
+            "the floating-point rounding mode of this process is not round-to-nearest "
+            "(a library imported here changed it; Codac does on import), and every "
+            "enclosure assumes it: run udom in a process that does not import it")
 
 #: pi and 2 pi enclosed, for every proof that needs them (one place). The float
 #: nearest pi, 0x1.921fb54442d18p+1, lies below pi and its successor above it,

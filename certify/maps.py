@@ -792,8 +792,11 @@ def certify_map(m, graph=None, signs=None, prover=None) -> Certificate:
     ------
     InputError
         A leaf outside the region (:func:`leaf_problem`).
+    RoundingModeError
+        The process does not round to nearest (:func:`certify.intervals.require_nearest`).
     """
     t0 = time.perf_counter()
+    ia.require_nearest()
     why = leaf_problem(m.level, m.coords, m.region.ndim, m.depth, m.min_depth)
     if why is not None:
         raise InputError(f"cannot certify the map: {why}")

@@ -20,6 +20,7 @@ from certify.algebra import slice_bank
 from certify.boxes import box_kernels
 from certify.errors import InputError
 from certify.geometry import Geometry
+from certify.intervals import require_nearest
 from certify.jit import pjit
 from certify.labels import FULL
 from certify.maps import fibre_kernels
@@ -226,8 +227,11 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
     uniform, k_seen) -> (label, seen)`` (see :func:`label_leaves`) are the
     test and the labelling; a box whose bits equal ``full`` (and at least
     ``min_depth`` deep) or at ``depth`` becomes a leaf. Returns the leaf
-    arrays (level, coords, label, proven, seen) and the seconds taken.
+    arrays (level, coords, label, proven, seen) and the seconds taken. Refuses
+    a process that does not round to nearest (the box tests' enclosures assume
+    it: :func:`certify.intervals.require_nearest`).
     """
+    require_nearest()
     n = region.ndim
     t0 = time.perf_counter()
     boxes = np.zeros((1, n), dtype=np.int64)
