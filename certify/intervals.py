@@ -25,8 +25,9 @@ times slower, and it dominated the cost of every interval product); TwoSum /
 TwoProd error-free transforms, which need an FMA that Numba does not expose
 portably. The FPU rounding mode is never touched (Numba cannot set it, and a
 changed mode would leak into NumPy), but it is checked: :func:`require_nearest`
-refuses a process whose mode another library changed (maps and certificates call it). Results that are exact by construction (a product with a zero
-factor, the clamps 0 and +-1 of sqrt, sin and cos) are not widened.
+refuses a process whose mode another library changed (maps and certificates
+call it). Results that are exact by construction (a product with a zero factor,
+the clamps 0 and +-1 of sqrt, sin and cos) are not widened.
 
 sin and cos
 -----------
@@ -129,6 +130,7 @@ def require_nearest():
             "the floating-point rounding mode of this process is not round-to-nearest "
             "(a library imported here changed it; Codac does on import), and every "
             "enclosure assumes it: run udom in a process that does not import it")
+
 
 #: pi and 2 pi enclosed, for every proof that needs them (one place). The float
 #: nearest pi, 0x1.921fb54442d18p+1, lies below pi and its successor above it,
