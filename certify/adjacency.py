@@ -36,13 +36,13 @@ def morton_keys(cells, depth):
 
 def leaf_graph(m):
     """Face-adjacency pairs (i, j) of a map's leaves (each pair at least once):
-    the neighbour across each face of each leaf (:func:`face_neighbour`)."""
-    sk, order = sorted_leaf_keys(m.level, m.coords, m.depth)
-    nbr = np.empty((m.n_leaves, 2 * m.region.ndim), dtype=np.int64)
-    _equal_neighbours(m.coords, m.level, np.zeros(m.n_leaves, dtype=np.int64), m.depth,
-                      np.asarray(m.region.periodic, dtype=np.bool_), sk, order, 0, nbr)
-    src = np.repeat(order, nbr.shape[1])
-    nb = nbr.ravel()
+    the neighbour across each face of each leaf (:func:`face_table`)."""
+    index = sorted_leaf_keys(m.level, m.coords, m.depth)
+    # rows in Z-order, as the certifier's components have always numbered them
+    nbr = face_table(m.level, m.coords, m.depth, m.region.periodic, index,
+                     np.arange(m.n_leaves))
+    src = np.repeat(index[1], nbr.shape[1])
+    nb = nbr.ravel().astype(np.int64)
     keep = nb >= 0
     return src[keep], nb[keep]
 
@@ -51,8 +51,10 @@ def leaf_graph(m):
 # The graph above holds 2n pairs of int64 per leaf (~100 bytes per leaf in 3D
 # with its temporaries), which dominated the memory of region building on
 # large maps. Components need no edge list: a union-find over the face
-# neighbours found on the fly by the same Morton search, one leaf at a time,
-# holds 4 bytes of parent per leaf beside the sorted keys.
+# neighbours, either a map's whole face table (2n int32 a leaf, kept by a
+# caller that builds several sets of components of one map, such as
+# :meth:`octree.maps.Map.faces`) or one found a chunk at a time by the same
+# Morton search, holds 4 bytes of parent per leaf beside the sorted keys.
 
 @jit
 def _spread2(v):
@@ -186,34 +188,73 @@ def find_root(parent, i):
 
 
 @pjit
-def _equal_neighbours(coords, level, key, depth, periodic, sorted_keys, order, p0, out):
-    """For the leaves at Z-order positions ``p0 .. p0 + len(out)``: the leaf
-    across each face when it has the same key (else -1). Parallel over
-    blocks; each search gallops from the leaf's own position."""
+def _face_rows(coords, level, rows, hints, depth, periodic, sorted_keys, order, out):
+    """The leaf across each face of each leaf of ``rows`` (-1: none) into
+    ``out`` (R, 2n), by :func:`face_neighbour`.
+
+    ``hints[r]`` is the position of ``rows[r]`` in the Z-order: each search
+    gallops out from it (:func:`locate_cell`). Parallel over blocks of rows."""
     n = coords.shape[1]
-    R = out.shape[0]
-    for blk in prange((R + 4095) // 4096):
+    R = rows.shape[0]
+    for blk in prange((R + 1023) // 1024):
         cell = np.empty(n, dtype=np.int64)
-        for r in range(blk * 4096, min(R, (blk + 1) * 4096)):
-            p = p0 + r
-            i = order[p]
+        for r in range(blk * 1024, min(R, (blk + 1) * 1024)):
             for f in range(2 * n):
-                out[r, f] = -1
-                if key[i] < 0:
-                    continue
-                j = face_neighbour(coords, level, i, f, depth, periodic, sorted_keys,
-                                   order, cell, p)
-                if j >= 0 and key[j] == key[i]:
-                    out[r, f] = j
+                out[r, f] = face_neighbour(coords, level, rows[r], f, depth, periodic,
+                                           sorted_keys, order, cell, hints[r])
+
+
+def face_table(level, coords, depth, periodic, index=None, positions=None):
+    """The leaf across each face of leaves (:func:`face_neighbour`): the
+    adjacency as a table, int32 where leaf numbers fit (2n x 4 bytes a leaf).
+
+    Parameters
+    ----------
+    level, coords, depth, periodic
+        As :func:`label_components`.
+    index : tuple, optional
+        ``sorted_leaf_keys(level, coords, depth)`` if already computed.
+    positions : (R,) int array, optional
+        Z-order positions of the leaves wanted (their leaves are
+        ``index[1][positions]``); default every leaf, rows in leaf order.
+
+    Returns
+    -------
+    (R, 2n) int array
+        Row ``r``, column ``f``: the leaf across face ``f`` (axis ``f // 2``,
+        low side if even) of the r-th leaf wanted, -1 for none (a domain edge or
+        a gap of a partial leaf set). A finer neighbour is not in a leaf's row
+        (the search stops at the face's lowest corner): it finds the leaf from
+        its side, so the rows of all leaves hold every adjacent pair.
+    """
+    level = np.ascontiguousarray(level)
+    coords = np.ascontiguousarray(coords)
+    sk, order = sorted_leaf_keys(level, coords, depth) if index is None else index
+    if positions is None:
+        rows = np.arange(level.shape[0], dtype=np.int64)
+        hints = np.empty_like(rows)
+        hints[order] = np.arange(rows.size)
+    else:
+        hints = np.asarray(positions, dtype=np.int64)
+        rows = order[hints]
+    out = np.empty((rows.size, 2 * coords.shape[1]),
+                   dtype=np.int32 if level.shape[0] < 2**31 else np.int64)
+    _face_rows(coords, level, rows, hints, depth, np.asarray(periodic, dtype=np.bool_),
+               sk, order, out)
+    return out
 
 
 @jit
-def _union_rows(order, p0, nbr, parent):
+def _union_rows(rows, nbr, key, parent):
+    """Union of each leaf of ``rows`` with the leaves of its row of ``nbr``
+    that have its key (>= 0)."""
     for r in range(nbr.shape[0]):
-        i = order[p0 + r]
+        i = rows[r]
+        if key[i] < 0:
+            continue
         for f in range(nbr.shape[1]):
             j = nbr[r, f]
-            if j < 0:
+            if j < 0 or key[j] != key[i]:
                 continue
             a = find_root(parent, i)
             b = find_root(parent, j)
@@ -225,20 +266,20 @@ def _union_rows(order, p0, nbr, parent):
 
 
 #: leaves whose neighbours are searched at once (in parallel) before their
-#: union: 2n int32 per leaf of a chunk, 24 MiB in 3D
+#: union when no table is given: 2n int32 per leaf of a chunk, 24 MiB in 3D
 UNION_CHUNK = 1 << 20
 
 
-def _union_equal_keys(coords, level, key, depth, periodic, sorted_keys, order, parent):
-    """Union of face-adjacent leaves of equal key: neighbours searched in
-    parallel chunks (:func:`_equal_neighbours`), then joined serially (the
-    union-find is the cheap part)."""
-    L, n = coords.shape
-    for p0 in range(0, L, UNION_CHUNK):
-        nbr = np.empty((min(UNION_CHUNK, L - p0), 2 * n), dtype=np.int32 if L < 2**31
-                       else np.int64)
-        _equal_neighbours(coords, level, key, depth, periodic, sorted_keys, order, p0, nbr)
-        _union_rows(order, p0, nbr, parent)
+def _union_equal_keys(level, coords, key, depth, periodic, index, parent):
+    """Union of face-adjacent leaves of equal key without a whole table: the
+    neighbours of the leaves with a key, a chunk of Z-order at a time
+    (:func:`face_table`), joined serially (the union-find is the cheap part)."""
+    order = index[1]
+    for p0 in range(0, level.shape[0], UNION_CHUNK):
+        pos = np.arange(p0, min(p0 + UNION_CHUNK, level.shape[0]))
+        pos = pos[key[order[pos]] >= 0]
+        nbr = face_table(level, coords, depth, periodic, index, pos)
+        _union_rows(order[pos], nbr, key, parent)
 
 
 @jit
@@ -266,7 +307,7 @@ def sorted_leaf_keys(level, coords, depth):
     return keys[order], order
 
 
-def label_components(level, coords, key, depth, periodic, index=None):
+def label_components(level, coords, key, depth, periodic, index=None, table=None):
     """Connected components of face-adjacent leaves with equal ``key >= 0``.
 
     The same adjacency as :func:`leaf_graph` (faces of positive measure,
@@ -285,6 +326,10 @@ def label_components(level, coords, key, depth, periodic, index=None):
     periodic : sequence of bool
     index : tuple, optional
         ``sorted_leaf_keys(level, coords, depth)`` if already computed.
+    table : (L, 2n) int array, optional
+        :func:`face_table` of every leaf, if already computed (then ``index``
+        is not used); without it the neighbours are searched a chunk at a
+        time and not kept.
 
     Returns
     -------
@@ -304,10 +349,12 @@ def label_components(level, coords, key, depth, periodic, index=None):
     level = np.ascontiguousarray(level)
     coords = np.ascontiguousarray(coords)
     key = np.ascontiguousarray(key, dtype=np.int64)
-    sk, order = sorted_leaf_keys(level, coords, depth) if index is None else index
     parent = np.arange(level.shape[0], dtype=np.int32 if level.shape[0] < 2**31 else np.int64)
-    _union_equal_keys(coords, level, key, depth, np.asarray(periodic, dtype=np.bool_),
-                      sk, order, parent)
+    if table is not None:
+        _union_rows(np.arange(level.shape[0]), table, key, parent)
+    else:
+        index = sorted_leaf_keys(level, coords, depth) if index is None else index
+        _union_equal_keys(level, coords, key, depth, periodic, index, parent)
     comp = np.empty(level.shape[0], dtype=np.int64)
     k = _number_roots(parent, key, comp)
     return comp, int(k)

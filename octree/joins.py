@@ -40,10 +40,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from certify.adjacency import face_neighbour, label_components, sorted_leaf_keys
-from numba import prange
-
-from certify.jit import jit, pjit
+from certify.adjacency import face_table, label_components, sorted_leaf_keys
+from certify.jit import jit
 
 #: levels of local refinement below a connector (a horn of S_C and S_P
 #: narrows quadratically towards its tip, so a piece cut off at the leaf size
@@ -116,23 +114,6 @@ def box_test(m):
         return pipeline(m.geom.mechanism).box_test(m.region, m.geom.mode)
     from .subdivision import box_test as paper_box_test
     return paper_box_test(m.region, m.geom)
-
-
-@pjit
-def _neighbour_table(coords, level, rows, hints, depth, periodic, sorted_keys, order, out):
-    """The leaf across each face of each leaf of ``rows`` (-1: none) into
-    ``out`` (R, 2n).
-
-    ``hints[r]`` is the position of ``rows[r]`` in the Z-order: the search
-    gallops out from it (:func:`certify.adjacency.locate_cell`)."""
-    n = coords.shape[1]
-    R = rows.shape[0]
-    for blk in prange((R + 1023) // 1024):
-        cell = np.empty(n, dtype=np.int64)
-        for r in range(blk * 1024, min(R, (blk + 1) * 1024)):
-            for f in range(2 * n):
-                out[r, f] = face_neighbour(coords, level, rows[r], f, depth, periodic,
-                                           sorted_keys, order, cell, hints[r])
 
 
 @jit
@@ -282,14 +263,19 @@ def _connectors_per_key(adj, indptr, indices, key, cid, keys, hops):
     return mark, np.concatenate([p for _, p in res]).astype(np.int64).reshape(-1, 2)
 
 
-def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
-    """(unproved rows, connector marks, pairs that met) of a leaf set."""
-    sorted_keys, order = index
+def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=None,
+           faces=None):
+    """(unproved rows, connector marks, pairs that met) of a leaf set, its
+    adjacency from ``faces`` (:meth:`octree.maps.Map.faces`) or searched
+    through ``index`` (:func:`certify.adjacency.sorted_leaf_keys`)."""
+    order = faces[0] if faces is not None else index[1]
     hints = np.flatnonzero(key[order] < 0)       # the unproved leaves in Z-order
     rows = order[hints]
     small = level.shape[0] < 2**31 - 2           # leaf numbers fit in int32
-    adj = np.empty((rows.size, 2 * coords.shape[1]), dtype=np.int32 if small else np.int64)
-    _neighbour_table(coords, level, rows, hints, depth, periodic, sorted_keys, order, adj)
+    if faces is not None:
+        adj = faces[1][rows]
+    else:
+        adj = face_table(level, coords, depth, periodic, index, hints)
     del hints
     slot = np.full(level.shape[0], -1, dtype=np.int32 if small else np.int64)
     slot[rows] = np.arange(rows.size)
@@ -297,7 +283,7 @@ def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
     del slot
     empty = np.zeros(0, dtype=np.int64)
     indptr, indices = _reverse(adj) if symmetric else (empty, empty)
-    keys = np.unique(key[key >= 0])
+    keys = _shared_keys(key, cid)
     mark, pairs = _connectors_per_key(adj, indptr, indices, key, cid, keys, hops)
     # a connector's unproved neighbours too: a tube around the paths, since
     # the chain of finer leaves need not follow the coarse path
@@ -306,6 +292,19 @@ def _marks(level, coords, key, cid, depth, periodic, index, hops, symmetric):
         s = adj[mark, f]
         tube[s[s >= 0]] = True
     return rows, adj, tube, pairs
+
+
+def _shared_keys(key, cid):
+    """The keys held by two components or more: only their searches can meet
+    (a key of one component marks nothing), so the others are not searched."""
+    on = key >= 0
+    if not on.any():
+        return np.zeros(0, dtype=np.int64)
+    c = np.asarray(cid)[on]
+    ckey = np.full(int(c.max()) + 1, -1, dtype=np.int64)
+    ckey[c] = key[on]                    # a component (or group) has one key
+    keys, count = np.unique(ckey[ckey >= 0], return_counts=True)
+    return keys[count > 1]
 
 
 def _within(marks, count: int):
@@ -375,7 +374,7 @@ def w_aspect_keys(m):
 
 
 def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
-                max_boxes: int = JOIN_BOXES, hops: int | None = None, index=None) -> Joins:
+                max_boxes: int = JOIN_BOXES, hops: int | None = None) -> Joins:
     """Join components of one label by local refinement (module notes).
 
     Parameters
@@ -396,8 +395,6 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         a map may have) and boxes classified.
     hops : int, optional
         Reach of the connectors in steps (default :func:`reach` of the depth).
-    index : tuple, optional
-        :func:`certify.adjacency.sorted_leaf_keys` of the map.
 
     Returns
     -------
@@ -417,10 +414,10 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
             a = group[a]
         return a
 
-    index = sorted_leaf_keys(m.level, m.coords, m.depth) if index is None else index
     hops = reach(m.depth) if hops is None else hops
-    rows, table, marks, met = _marks(m.level, m.coords, key, comp, m.depth, periodic, index,
-                                     hops, bool(np.any(m.level[key < 0] < m.depth)))
+    # the map's adjacency, kept on the map (:meth:`octree.maps.Map.faces`)
+    rows, table, marks, met = _marks(m.level, m.coords, key, comp, m.depth, periodic, hops,
+                                     bool(np.any(m.level[key < 0] < m.depth)), faces=m.faces())
     joins = []
     if not marks.any():
         return Joins(group, joins, [], 0, m.depth)
@@ -484,8 +481,8 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         # the reach in steps of the map's own depth: in units of the domain it
         # halves with each level, so the connectors close in on a point of
         # contact instead of spreading along the boundary
-        rows_l, table_l, marks_l, met = _marks(lv, co, det_key, cid, deepest, periodic, idx,
-                                               hops, True)
+        rows_l, table_l, marks_l, met = _marks(lv, co, det_key, cid, deepest, periodic, hops,
+                                               True, index=idx)
         all_met += met.tolist()
         todo = marks_l & (lv[rows_l] < top) & (lk[rows_l] < 0)
         room = (max_boxes - boxes) // 2 ** n

@@ -61,6 +61,7 @@ class Map:
     seconds: float = 0.0
     extra: dict = field(default_factory=dict)
     status: np.ndarray | None = None
+    _faces: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def __repr__(self) -> str:
         r = self.region
@@ -89,6 +90,22 @@ class Map:
         lo = r.lo[None, :] + self.coords * w
         hi = r.lo[None, :] + (self.coords + 1) * w
         return lo, hi
+
+    def faces(self):
+        """``(order, table)``: the leaves in Z-order and the leaf across each
+        face of every leaf (:func:`certify.adjacency.face_table`).
+
+        Computed once and kept (2n int32 and one int64 a leaf, 32 bytes in 3D),
+        so that the label regions and the aspects of a map share one search of
+        its adjacency; recomputed if ``level`` or ``coords`` are replaced.
+        """
+        from certify.adjacency import face_table, sorted_leaf_keys
+        c = self._faces
+        if c is None or c[0] is not self.level or c[1] is not self.coords:
+            index = sorted_leaf_keys(self.level, self.coords, self.depth)
+            table = face_table(self.level, self.coords, self.depth, self.region.periodic, index)
+            c = self._faces = (self.level, self.coords, index[1], table)
+        return c[2], c[3]
 
     def measures(self) -> np.ndarray:
         """Area (2D) or volume (3D) of each leaf."""

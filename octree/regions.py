@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from certify.adjacency import label_components, morton_keys, sorted_leaf_keys
+from certify.adjacency import label_components, morton_keys
 from certify.boxes import JOINT, WORKSPACE
 from certify.jit import jit
 from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, field, fields
@@ -203,8 +203,11 @@ def components(m: Map, key: np.ndarray, describe, periodic=None) -> Components:
         :func:`canonical_order`.
     """
     key = np.asarray(key, dtype=np.int64)
-    per = m.region.periodic if periodic is None else periodic
-    raw, k = label_components(m.level, m.coords, key, m.depth, per)
+    if periodic is None:                 # the region's gluing: the map's kept table
+        raw, k = label_components(m.level, m.coords, key, m.depth, m.region.periodic,
+                                  table=m.faces()[1])
+    else:
+        raw, k = label_components(m.level, m.coords, key, m.depth, periodic)
     ckey = np.zeros(k, dtype=np.int64)
     ckey[raw[raw >= 0]] = key[raw >= 0]
     regions, rank = _describe_all(m, raw, k, ckey, describe)
@@ -312,13 +315,12 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
     from . import joins as jn
 
     key = np.asarray(key, dtype=np.int64)
-    index = sorted_leaf_keys(m.level, m.coords, m.depth)
-    raw, k = label_components(m.level, m.coords, key, m.depth, m.region.periodic, index)
+    raw, k = label_components(m.level, m.coords, key, m.depth, m.region.periodic,
+                              table=m.faces()[1])
     levels = jn.JOIN_LEVELS if levels is None else levels
     if levels > 0:
         j = jn.prove_joins(m, key, raw, k, child_key, levels=levels,
-                           max_boxes=jn.budget(m) if max_boxes is None else max_boxes,
-                           index=index)
+                           max_boxes=jn.budget(m) if max_boxes is None else max_boxes)
         group, unsettled = j.group, j.unsettled
         info = {"proved": len(j.joins), "boxes": j.boxes, "level": j.level, "pieces": k}
     else:
