@@ -40,7 +40,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from certify.adjacency import face_table, label_components, sorted_leaf_keys
+from certify.adjacency import (component_keys, face_table, find_root, label_components,
+                               sorted_leaf_keys)
 from certify.jit import jit
 
 #: levels of local refinement below a connector (a horn of S_C and S_P
@@ -180,7 +181,7 @@ def _step(r, s, near, dist, parent, queue, tail, hops, mark, found):
 
 
 @jit
-def _connectors(adj, indptr, indices, key, cid, keys, hops):
+def _connectors(adj, indptr, indices, key, cid, keys, passive, hops):
     """Connector marks of the unproved leaves (rows of ``adj``, see
     :func:`_encode`): for each label key, a breadth-first search through
     unproved leaves from the components of that key, each leaf claimed by the
@@ -188,7 +189,15 @@ def _connectors(adj, indptr, indices, key, cid, keys, hops):
     steps in all, the leaves of both shortest paths are connectors (module
     notes, step 1). The rows' edges are ``adj``'s, or the CSR (indptr,
     indices) when it is not empty. Also returns the pairs of ``cid`` that
-    met, as an (M, 2) array."""
+    met, as an (M, 2) array.
+
+    ``passive[j]`` (a component of ``keys[j]``, its largest, or -1) claims
+    only the leaves next to it and searches no further: every other
+    component's search runs on to those leaves, so a path to it is found as
+    long as before (``hops`` steps in all), while the search from the largest
+    component, which swept the whole boundary layer around it (0.8 of the
+    1.1 s of this step on the paper's 3D workspace at depth 9, for one label
+    whose 20 other components hold 5 leaves or fewer), is not made."""
     R, F = adj.shape
     csr = indptr.shape[0] > 0
     near = np.full(R, -1, dtype=np.int64)
@@ -198,7 +207,8 @@ def _connectors(adj, indptr, indices, key, cid, keys, hops):
     queue = np.empty(R, dtype=np.int32)
     pairs = np.empty((0, 2), dtype=np.int64)
     found = [(np.int64(0), np.int64(0)) for _ in range(0)]
-    for L in keys:
+    for jk in range(keys.shape[0]):
+        L = keys[jk]
         head = 0
         tail = 0
         for r in range(R):
@@ -213,8 +223,9 @@ def _connectors(adj, indptr, indices, key, cid, keys, hops):
                     if near[r] < 0:
                         near[r] = cid[v]
                         dist[r] = 1
-                        queue[tail] = r
-                        tail += 1
+                        if cid[v] != passive[jk]:
+                            queue[tail] = r
+                            tail += 1
                     elif near[r] != cid[v]:          # touches two: one hop
                         mark[r] = True
                         found.append((min(near[r], cid[v]), max(near[r], cid[v])))
@@ -238,7 +249,7 @@ def _connectors(adj, indptr, indices, key, cid, keys, hops):
     return mark, pairs
 
 
-def _connectors_per_key(adj, indptr, indices, key, cid, keys, hops):
+def _connectors_per_key(adj, indptr, indices, key, cid, keys, passive, hops):
     """:func:`_connectors` for each key on its own, the keys on the threads of a
     pool (the kernel releases the GIL), marks joined and pairs in key order.
 
@@ -248,13 +259,14 @@ def _connectors_per_key(adj, indptr, indices, key, cid, keys, hops):
     a join possibly not proved, never a false one).
     """
     if keys.size <= 1:
-        return _connectors(adj, indptr, indices, key, cid, keys, hops)
+        return _connectors(adj, indptr, indices, key, cid, keys, passive, hops)
     from concurrent.futures import ThreadPoolExecutor
 
     import numba
 
     def one(j):
-        return _connectors(adj, indptr, indices, key, cid, keys[j:j + 1], hops)
+        return _connectors(adj, indptr, indices, key, cid, keys[j:j + 1], passive[j:j + 1],
+                           hops)
     with ThreadPoolExecutor(max_workers=max(1, numba.get_num_threads())) as pool:
         res = list(pool.map(one, range(keys.size)))
     mark = res[0][0].copy()
@@ -264,10 +276,11 @@ def _connectors_per_key(adj, indptr, indices, key, cid, keys, hops):
 
 
 def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=None,
-           faces=None):
+           faces=None, keys=None):
     """(unproved rows, connector marks, pairs that met) of a leaf set, its
     adjacency from ``faces`` (:meth:`octree.maps.Map.faces`) or searched
-    through ``index`` (:func:`certify.adjacency.sorted_leaf_keys`)."""
+    through ``index`` (:func:`certify.adjacency.sorted_leaf_keys`); ``keys``:
+    :func:`_shared_keys` if already computed."""
     order = faces[0] if faces is not None else index[1]
     hints = np.flatnonzero(key[order] < 0)       # the unproved leaves in Z-order
     rows = order[hints]
@@ -283,8 +296,10 @@ def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=N
     del slot
     empty = np.zeros(0, dtype=np.int64)
     indptr, indices = _reverse(adj) if symmetric else (empty, empty)
-    keys = _shared_keys(key, cid)
-    mark, pairs = _connectors_per_key(adj, indptr, indices, key, cid, keys, hops)
+    keys, passive = _shared_keys(key, cid) if keys is None else keys
+    mark, pairs = _connectors_per_key(adj, indptr, indices, key, cid, keys, passive, hops)
+    if pairs.shape[0] > 1:                       # a pair meets along many rows
+        pairs = np.unique(pairs, axis=0)
     # a connector's unproved neighbours too: a tube around the paths, since
     # the chain of finer leaves need not follow the coarse path
     tube = mark.copy()
@@ -295,16 +310,45 @@ def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=N
 
 
 def _shared_keys(key, cid):
-    """The keys held by two components or more: only their searches can meet
-    (a key of one component marks nothing), so the others are not searched."""
-    on = key >= 0
-    if not on.any():
-        return np.zeros(0, dtype=np.int64)
-    c = np.asarray(cid)[on]
-    ckey = np.full(int(c.max()) + 1, -1, dtype=np.int64)
-    ckey[c] = key[on]                    # a component (or group) has one key
+    """``(keys, passive)``: the keys held by two components or more (only
+    their searches can meet: a key of one component marks nothing, so the
+    others are not searched) and the largest component of each, by leaves
+    (the passive one of :func:`_connectors`)."""
+    ckey, size = component_keys(key, np.asarray(cid))
     keys, count = np.unique(ckey[ckey >= 0], return_counts=True)
-    return keys[count > 1]
+    keys = keys[count > 1]
+    passive = np.array([np.flatnonzero(ckey == k)[np.argmax(size[ckey == k])] for k in keys],
+                       dtype=np.int64)
+    return keys, passive
+
+
+@jit
+def _join_rim(lc, anchor, kl, group):
+    """Joins by a local leaf set: the rim leaves (``anchor >= 0``, the map
+    component each is next to) in one local component ``lc`` join their
+    components' groups (union-find ``group``, smaller root kept). Returns
+    (the group root of each local component, -1 if it holds no rim leaf;
+    the (anchor, first anchor of the component) of each union made, in leaf
+    order)."""
+    first = np.full(kl + 1, -1, dtype=np.int64)
+    made = [(np.int64(0), np.int64(0)) for _ in range(0)]
+    for leaf in range(anchor.shape[0]):
+        if anchor[leaf] < 0:
+            continue
+        c = lc[leaf]
+        a = find_root(group, anchor[leaf])
+        if first[c] >= 0:
+            b = find_root(group, first[c])
+            if a != b:
+                group[max(a, b)] = min(a, b)
+                made.append((anchor[leaf], first[c]))
+        else:
+            first[c] = anchor[leaf]
+    croot = np.full(kl + 1, -1, dtype=np.int64)
+    for c in range(kl + 1):
+        if first[c] >= 0:
+            croot[c] = find_root(group, first[c])
+    return croot, made
 
 
 def _within(marks, count: int):
@@ -409,16 +453,17 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
     group = np.arange(k, dtype=np.int64)
 
     def root(a):
-        while group[a] != a:
-            group[a] = group[group[a]]
-            a = group[a]
-        return a
+        return find_root(group, a)
 
     hops = reach(m.depth) if hops is None else hops
+    joins = []
+    shared = _shared_keys(key, comp)
+    if shared[0].size == 0:                     # nothing to join (the W-aspects, often)
+        return Joins(group, joins, [], 0, m.depth)
     # the map's adjacency, kept on the map (:meth:`octree.maps.Map.faces`)
     rows, table, marks, met = _marks(m.level, m.coords, key, comp, m.depth, periodic, hops,
-                                     bool(np.any(m.level[key < 0] < m.depth)), faces=m.faces())
-    joins = []
+                                     bool(np.any(m.level[key < 0] < m.depth)), faces=m.faces(),
+                                     keys=shared)
     if not marks.any():
         return Joins(group, joins, [], 0, m.depth)
     if m.depth >= MAX_DEPTH[n] or max_boxes < 2 ** n:
@@ -458,22 +503,8 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
         idx = sorted_leaf_keys(lv, co, deepest)
         lc, kl = label_components(lv, co, lk, deepest, periodic, idx)
         # a local component holding rim leaves of two groups joins them
-        held = np.flatnonzero(anchor >= 0)
-        first = {}
-        for leaf in held:
-            c = int(lc[leaf])
-            a = root(int(anchor[leaf]))
-            if c in first:
-                b = root(first[c])
-                if a != b:
-                    lo_, hi_ = min(a, b), max(a, b)
-                    group[hi_] = lo_
-                    joins.append(Join(int(anchor[leaf]), int(first[c]), deepest))
-            else:
-                first[c] = int(anchor[leaf])
-        croot = np.full(kl + 1, -1, dtype=np.int64)
-        for c, a in first.items():
-            croot[c] = root(a)
+        croot, made = _join_rim(lc, anchor, kl, group)
+        joins += [Join(int(a), int(b), deepest) for a, b in made]
         cid = np.where(lk >= 0, croot[np.where(lk >= 0, lc, kl)], -1)
         # a piece of children that holds no rim leaf is passable, as unproved
         # leaves are: a chain may run through it; it is never split

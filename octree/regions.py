@@ -21,10 +21,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from certify.adjacency import label_components, morton_keys
+from certify.adjacency import component_keys, label_components, morton_keys
 from certify.boxes import JOINT, WORKSPACE
 from certify.jit import jit
-from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, field, fields
+from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, field
 
 from .labels import mode_index
 from .maps import Map
@@ -155,9 +155,13 @@ def canonical_order(ckey, measure, bblo) -> np.ndarray:
     return rank
 
 
+@jit
 def _renumber(comp, rank):
-    """Component numbers replaced by ids (-1 stays)."""
-    return np.where(comp >= 0, rank[np.maximum(comp, 0)], -1) if rank.size else comp.copy()
+    """Component numbers replaced by ``rank`` (-1 stays), as int64."""
+    out = np.empty(comp.shape[0], dtype=np.int64)
+    for i in range(comp.shape[0]):
+        out[i] = rank[comp[i]] if comp[i] >= 0 else -1
+    return out
 
 
 def _describe_all(m: Map, comp, k, ckey, describe):
@@ -328,10 +332,10 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
         info = {"proved": 0, "boxes": 0, "level": m.depth, "pieces": k}
     # one number per group, the groups renumbered 0..g-1
     roots, gnum = np.unique(group, return_inverse=True)
-    merged = np.where(raw >= 0, gnum[np.maximum(raw, 0)], -1) if k else raw.copy()
+    merged = _renumber(raw, gnum.astype(np.int64))
+    del raw
     g = roots.size
-    gkey = np.zeros(g, dtype=np.int64)
-    gkey[merged[merged >= 0]] = key[merged >= 0]
+    gkey = component_keys(key, merged)[0]          # every group has leaves: g keys
     pieces, rank = _describe_all(m, merged, g, gkey, describe)
     # pieces linked by unsettled pairs: the largest of each linked set stays a
     # region, every other is unresolved, next to it (a set of several small
@@ -375,8 +379,7 @@ def joined(m: Map, key, describe, child_key, *, levels: int | None = None,
         unresolved.append(row)
     for p, rid in zip(keep, new):
         p.id = int(rid)
-    comp = np.where(merged >= 0, final[np.maximum(merged, 0)], -1) if g else merged
-    return Regions(comp, regions, unresolved, info)
+    return Regions(_renumber(merged, final), regions, unresolved, info)
 
 
 def label_regions(m: Map, **budget) -> Regions:
@@ -424,9 +427,10 @@ def decoder(m: Map):
 def w_aspect_key(proven, centre) -> np.ndarray:
     """The W-aspect key of leaves: 1 (det A > 0) or 0 (det A < 0) where
     reachability and the sign of S_P are proved, else -1."""
-    f = fields(WORKSPACE, np.asarray(centre))
-    ok = ((np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)) & f["reachable"]
-    return np.where(ok, (f["sp_sign"] > 0).astype(np.int64), -1)
+    c = np.asarray(centre)                 # the codes' own int16: no int64 copies
+    ok = ((np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)) & field(WORKSPACE, c,
+                                                                              "reachable")
+    return np.where(ok, (field(WORKSPACE, c, "sp_sign") > 0).astype(np.int64), -1)
 
 
 def w_aspects(m: Map, **budget) -> Regions:

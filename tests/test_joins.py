@@ -5,7 +5,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from certify.adjacency import label_components, leaf_graph
+from certify.adjacency import face_table, label_components, leaf_graph, sorted_leaf_keys
 from octree import build_map, label_regions, w_aspects
 from octree.joins import prove_joins, label_keys, reach
 from octree.regions import canonical_order, locate
@@ -38,6 +38,38 @@ def test_union_find_components_match_the_edge_list_graph(space, sl, depth, rng):
         comp, k = label_components(m.level, m.coords, key, m.depth, m.region.periodic)
         _same_partition(comp, _scipy_components(m, key))
         assert k == len(set(comp[comp >= 0].tolist()))
+
+
+@pytest.mark.parametrize("space,sl,depth", [("workspace", "y=0.5", 9),
+                                            ("joint", "alpha2=asin(1/6)", 8),
+                                            ("workspace", None, 5),
+                                            ("joint", None, 5)])
+def test_the_whole_face_table_is_the_table_searched_face_by_face(space, sl, depth, rng):
+    """``face_table`` of every leaf fills most low faces from the high faces of
+    their neighbours (:func:`certify.adjacency._all_faces`); it must equal the
+    table searched face by face, on whole maps (periodic phi included) and on
+    partial leaf sets, where gaps give -1."""
+    m = build_map(space, sl, depth=depth, min_depth=2)
+    for keep in (np.ones(m.n_leaves, dtype=bool), rng.random(m.n_leaves) > 0.3):
+        lv, co = m.level[keep], m.coords[keep]
+        idx = sorted_leaf_keys(lv, co, m.depth)
+        whole = face_table(lv, co, m.depth, m.region.periodic, idx)
+        searched = face_table(lv, co, m.depth, m.region.periodic, idx, np.arange(lv.size))
+        assert np.array_equal(whole[idx[1]], searched)
+        assert (whole >= -1).all()                 # no slot left open
+
+
+def test_components_from_the_kept_table_are_those_searched_in_chunks(rng):
+    m = build_map("workspace", None, depth=5, min_depth=2)
+    order, table = m.faces()
+    assert m.faces()[1] is table                    # kept, not recomputed
+    for key in (m.label.astype(np.int64), rng.integers(-1, 3, m.n_leaves)):
+        a, ka = label_components(m.level, m.coords, key, m.depth, m.region.periodic,
+                                 table=table)
+        b, kb = label_components(m.level, m.coords, key, m.depth, m.region.periodic)
+        assert ka == kb and np.array_equal(a, b)
+    m.coords = m.coords.copy()                      # replaced leaves: a new table
+    assert m.faces()[1] is not table
 
 
 def test_a_partial_leaf_set_is_cut_at_its_gaps():
