@@ -10,9 +10,11 @@ depth 10, 124 at depth 18). Merging small pieces by a measure threshold, as the
 "largest ratio" filter of Caro et al. (2014) does, is a guess; here a join is
 *proved*:
 
-1. *Connectors.* An unproved leaf is a connector when two components of one
-   label both touch it, or touch it and an unproved neighbour of it (two
-   hops). Nothing else is refined.
+1. *Connectors.* An unproved leaf is a connector when it lies on a shortest
+   path through unproved leaves, :func:`reach` steps at most, between two
+   components of one label (:func:`_connectors`: a breadth-first search from
+   the components of each label held by two or more; its largest component
+   only waits for the others' searches). Nothing else is refined.
 2. *Local refinement.* The connectors are split into their 2^n children, which
    the fast map's own box test (:func:`box_test`) classifies and labels; the
    children, with the proved leaves around the connectors (the *rim*), form a

@@ -4,7 +4,9 @@ Two leaves are adjacent when their boxes share a face of positive measure,
 whatever their levels, across periodic axes too (a region crossing
 phi = +-pi is one region): the adjacency of :mod:`certify.adjacency` (Morton
 keys, no rasterisation to the finest grid), which the certifier uses too.
-Components come from its union-find (:func:`certify.adjacency.label_components`),
+Components come from its union-find (:func:`certify.adjacency.label_components`)
+over the map's face table (:meth:`octree.maps.Map.faces`: 2n int32 a leaf,
+searched once and kept, so label regions and aspects of one map share it),
 which builds no edge list: region building holds a few words per leaf.
 
 A *label region* is a component of leaves whose label the interval test
