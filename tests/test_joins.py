@@ -183,3 +183,24 @@ def test_a_map_without_any_proved_leaf_has_no_region():
     m.proven[:] = 0
     for r in (label_regions(m), w_aspects(m)):
         assert r.regions == [] and r.unresolved == [] and (r.component == -1).all()
+
+
+@pytest.mark.parametrize("hops,met", [(8, True), (5, True), (4, False)])
+def test_a_passive_component_is_reached_as_far_as_an_active_one(hops, met):
+    """The connector search leaves the largest component of a label passive
+    (it claims the leaves next to it only): the other's search must still
+    find it within the same number of steps, and mark the same path."""
+    from octree.joins import _connectors
+    # five unproved leaves in a row, rows 0..4; row 0 touches proved leaf 10
+    # (component 0), row 4 touches proved leaf 11 (component 1), both key 7
+    adj = np.array([[-12, 1], [0, 2], [1, 3], [2, 4], [3, -13]], dtype=np.int32)
+    key = np.full(12, -1, dtype=np.int64)
+    key[10] = key[11] = 7
+    cid = np.full(12, -1, dtype=np.int64)
+    cid[10], cid[11] = 0, 1
+    e = np.zeros(0, dtype=np.int64)
+    runs = [_connectors(adj, e, e, key, cid, np.array([7]), np.array([p]), hops)
+            for p in (-1, 0, 1)]
+    for mark, pairs in runs:
+        assert ({tuple(p) for p in pairs.tolist()} == {(0, 1)}) == met
+        assert mark.all() == met and (mark.any() == met)
