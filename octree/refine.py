@@ -27,8 +27,8 @@ from certify.maps import CERTIFIED, certify_map, prover_for
 
 from .joins import box_test
 from .regions import decoder, components, label_regions
-from .subdivision import (CHUNK, MAX_DEPTH, Steps, _estimated_boxes, check_depth, children,
-                          progress)
+from .subdivision import (CHUNK, MAX_DEPTH, Steps, _estimated_boxes, available_memory,
+                          check_depth, children, progress)
 
 
 def _is_generic(m) -> bool:
@@ -78,6 +78,33 @@ class Refined(NamedTuple):
     origin: np.ndarray
 
 
+#: bytes a leaf of a refined map holds at the peak of ``certify --refine``:
+#: the map's arrays, the signs, the certificate and its adjacency graph (an
+#: edge list). Measured 535 (3.49 GB for the 6.52 M leaves of the paper's 3D
+#: workspace refined from depth 7 by 2 levels); the margin covers the joint
+#: space's fibre proofs
+REFINE_BYTES_PER_LEAF = 640
+
+
+def projected_leaves(m, levels: int) -> int:
+    """Leaves of ``m`` refined by ``levels`` levels, projected: the open leaves
+    are about the boundary leaves, on hypersurfaces, so each level splits
+    about ``2**(n - 1)`` times the leaves of the one before, each into
+    ``2**n``. On the paper's 3D workspace from depth 7: 1,680,708 and
+    6,694,052 projected for 1 and 2 levels, 1,680,708 and 6,517,148 made.
+
+    Examples
+    --------
+    >>> from octree import build_map
+    >>> m = build_map("workspace", "y=0.5", depth=8)
+    >>> projected_leaves(m, 0) == m.n_leaves
+    True
+    """
+    n = m.region.ndim
+    split = int(m.boundary.sum())
+    return int(m.n_leaves + split * (2 ** n - 1) * sum(2 ** ((n - 1) * k) for k in range(levels)))
+
+
 def refine(m, *, levels: int = 4, budget_s: float | None = None,
            quiet: bool = True) -> Refined:
     """Split undecided and boundary leaves until they are certified.
@@ -112,7 +139,13 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None,
     if top > MAX_DEPTH[n]:
         raise InputError(f"refining to depth {top} exceeds the limit {MAX_DEPTH[n]} for "
                          f"{n}D maps; use fewer levels")
-    check_depth(n, top, m.min_depth)
+    check_depth(n, top, m.min_depth, memory=False)
+    leaves = projected_leaves(m, levels)
+    need, have = leaves * REFINE_BYTES_PER_LEAF, available_memory()
+    if need > have:
+        raise InputError(f"refining by {levels} levels would make about {leaves:,} leaves and "
+                         f"need about {need / 2**30:.1f} GiB; {have / 2**30:.1f} GiB is "
+                         "available: use fewer --levels")
     t0 = time.perf_counter()
     cur, origin = m, np.arange(m.n_leaves)
     prover = prover_for(m)

@@ -47,8 +47,9 @@ def available_memory() -> int:
         return 8 << 30
 
 
-def check_depth(ndim: int, depth: int, min_depth: int) -> None:
-    """Refuse depths that cannot be represented or would not fit in memory."""
+def check_depth(ndim: int, depth: int, min_depth: int, memory: bool = True) -> None:
+    """Refuse depths that cannot be represented or (with ``memory``) whose map
+    would not fit in memory (:func:`octree.refine.refine` estimates its own)."""
     if not isinstance(depth, (int, np.integer)) or depth < 0:
         raise InputError(f"depth must be a whole number >= 0, got {depth!r}")
     if min_depth < 0 or min_depth > depth:
@@ -56,6 +57,8 @@ def check_depth(ndim: int, depth: int, min_depth: int) -> None:
     if depth > MAX_DEPTH[ndim]:
         raise InputError(f"depth {depth} is too deep for a {ndim}D map "
                          f"(at most {MAX_DEPTH[ndim]}); try --depth 12")
+    if not memory:
+        return
     estimate = BOUNDARY_CONSTANT * 2.0 ** ((ndim - 1) * depth) * 2 ** ndim * BYTES_PER_BOX
     full = 2.0 ** (ndim * min_depth) * BYTES_PER_BOX
     need = max(min(estimate, 2.0 ** (ndim * depth) * BYTES_PER_BOX), full)

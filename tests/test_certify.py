@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from certify import exact
+from certify.errors import InputError
 from certify.algebra import joint_discriminant, workspace_polynomials
 from certify.maps import CERTIFIED, CONTRADICTED, FIBRE, STRADDLE, certify_map, leaf_signs
 from octree import Geometry, dkp
@@ -203,6 +204,21 @@ def test_refine_certifies_more_and_round_trips(tmp_path):
     r.save(p)
     back = Map.load(p)
     assert back.equals(r) and np.array_equal(back.status, c.status)
+
+
+def test_refine_projects_its_leaves_and_refuses_what_would_not_fit(monkeypatch):
+    import octree.refine as orf
+    from octree import build_map
+    m = build_map("workspace", "y=0.5", depth=7)
+    r, _, _ = refine(m, levels=2)
+    # the projection that guards memory is of the right size
+    assert 0.5 * r.n_leaves < orf.projected_leaves(m, 2) < 2 * r.n_leaves
+    called = []
+    monkeypatch.setattr(orf, "prover_for", lambda *a, **k: called.append(1))
+    monkeypatch.setattr(orf, "available_memory", lambda: 1 << 20)
+    with pytest.raises(InputError, match="fewer --levels"):
+        refine(m, levels=2)
+    assert not called                      # refused before any proof started
 
 
 def test_exact_slice_enclosure_holds_the_slice_value():
