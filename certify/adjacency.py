@@ -113,14 +113,6 @@ def _leaf_keys(coords, level, depth):
 
 
 @jit
-def locate_cell(ck, sorted_keys, order, level, n, depth, hint=-1):
-    """The leaf holding the finest cell of key ``ck``, or -1 if none of the
-    (possibly partial) leaf set does (:func:`locate_pos`)."""
-    pos = locate_pos(ck, sorted_keys, order, level, n, depth, hint)
-    return order[pos] if pos >= 0 else -1
-
-
-@jit
 def locate_pos(ck, sorted_keys, order, level, n, depth, hint=-1):
     """The Z-order position of the leaf holding the finest cell of key ``ck``,
     or -1 if none of the (possibly partial) leaf set does.
@@ -214,7 +206,7 @@ def _face_rows(coords, level, rows, hints, depth, periodic, sorted_keys, order, 
     ``out`` (R, 2n), by :func:`face_neighbour`.
 
     ``hints[r]`` is the position of ``rows[r]`` in the Z-order: each search
-    gallops out from it (:func:`locate_cell`). Parallel over blocks of rows."""
+    gallops out from it (:func:`locate_pos`). Parallel over blocks of rows."""
     n = coords.shape[1]
     R = rows.shape[0]
     for blk in prange((R + 1023) // 1024):
@@ -244,9 +236,10 @@ def _all_faces(coords, level, depth, periodic, sorted_keys, order, out):
        gallops from the leaf's own position or from the last far neighbour
        found on that face, whichever has the nearer key: a leaf whose face
        crosses its parent's finds its neighbour far away in Z-order, near
-       where the previous such leaf found its own (0.37 of a search's
-       time saved on the paper's 3D workspace at depth 9; always the
-       previous neighbour was 8 % slower than always the leaf itself).
+       where the previous such leaf found its own (on the paper's 3D
+       workspace at depth 9: step 1 on one thread 2.36 -> 1.47 s, the whole
+       table on two 1.18 -> 1.02 s; starting always from the previous
+       neighbour was 8 % slower than always from the leaf itself).
     2. A leaf ``k`` whose high-face neighbour ``j`` is not finer than itself and
        has ``k``'s lowest corner off the axis is ``j``'s low-face neighbour:
        ``k`` holds the cell just below ``j``'s lowest corner. That cell lies in
@@ -274,7 +267,7 @@ def _all_faces(coords, level, depth, periodic, sorted_keys, order, out):
                     out[i, 2 * a + 1] = -1
                     continue
                 # start from the leaf itself or from the last far neighbour on
-                # this face, whichever key is nearer (module notes of step 1)
+                # this face, whichever key is nearer (step 1 above)
                 h = far[a]
                 dp = ck - sorted_keys[p] if ck >= sorted_keys[p] else sorted_keys[p] - ck
                 dh = ck - sorted_keys[h] if ck >= sorted_keys[h] else sorted_keys[h] - ck
@@ -429,7 +422,7 @@ def component_keys(key, comp):
 
 def sorted_leaf_keys(level, coords, depth):
     """(sorted Morton keys, order) of a leaf set, the search structure of
-    :func:`locate_cell` and :func:`face_neighbour`."""
+    :func:`locate_pos` and :func:`face_neighbour`."""
     keys = _leaf_keys(coords, level, depth)
     # keys are distinct, so every sort gives this order; the stable sort
     # (radix/timsort) takes about 0.6 of the default quicksort's time on a
