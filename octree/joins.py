@@ -304,11 +304,19 @@ def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=N
         pairs = np.unique(pairs, axis=0)
     # a connector's unproved neighbours too: a tube around the paths, since
     # the chain of finer leaves need not follow the coarse path
+    return rows, adj, _tube(adj, mark), pairs
+
+
+@jit
+def _tube(adj, mark):
+    """The marked rows and their unproved neighbours (rows of ``adj``)."""
     tube = mark.copy()
-    for f in range(adj.shape[1]):
-        s = adj[mark, f]
-        tube[s[s >= 0]] = True
-    return rows, adj, tube, pairs
+    for r in range(adj.shape[0]):
+        if mark[r]:
+            for f in range(adj.shape[1]):
+                if adj[r, f] >= 0:
+                    tube[adj[r, f]] = True
+    return tube
 
 
 def _shared_keys(key, cid):
