@@ -214,8 +214,7 @@ def components(m: Map, key: np.ndarray, describe, periodic=None) -> Components:
                                   table=m.faces()[1])
     else:
         raw, k = label_components(m.level, m.coords, key, m.depth, periodic)
-    ckey = np.zeros(k, dtype=np.int64)
-    ckey[raw[raw >= 0]] = key[raw >= 0]
+    ckey = component_keys(key, raw)[0]
     regions, rank = _describe_all(m, raw, k, ckey, describe)
     return Components(_renumber(raw, rank), regions)
 
