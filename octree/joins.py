@@ -278,11 +278,11 @@ def _connectors_per_key(adj, indptr, indices, key, cid, keys, passive, hops):
 
 
 def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=None,
-           faces=None, keys=None):
+           faces=None, shared=None):
     """(unproved rows, connector marks, pairs that met) of a leaf set, its
     adjacency from ``faces`` (:meth:`octree.maps.Map.faces`) or searched
-    through ``index`` (:func:`certify.adjacency.sorted_leaf_keys`); ``keys``:
-    :func:`_shared_keys` if already computed."""
+    through ``index`` (:func:`certify.adjacency.sorted_leaf_keys`);
+    ``shared``: ``(keys, passive)`` of :func:`_shared_keys` if already computed."""
     order = faces[0] if faces is not None else index[1]
     hints = np.flatnonzero(key[order] < 0)       # the unproved leaves in Z-order
     rows = order[hints]
@@ -298,7 +298,7 @@ def _marks(level, coords, key, cid, depth, periodic, hops, symmetric, *, index=N
     del slot
     empty = np.zeros(0, dtype=np.int64)
     indptr, indices = _reverse(adj) if symmetric else (empty, empty)
-    keys, passive = _shared_keys(key, cid) if keys is None else keys
+    keys, passive = _shared_keys(key, cid) if shared is None else shared
     mark, pairs = _connectors_per_key(adj, indptr, indices, key, cid, keys, passive, hops)
     if pairs.shape[0] > 1:                       # a pair meets along many rows
         pairs = np.unique(pairs, axis=0)
@@ -473,7 +473,7 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
     # the map's adjacency, kept on the map (:meth:`octree.maps.Map.faces`)
     rows, table, marks, met = _marks(m.level, m.coords, key, comp, m.depth, periodic, hops,
                                      bool(np.any(m.level[key < 0] < m.depth)), faces=m.faces(),
-                                     keys=shared)
+                                     shared=shared)
     if not marks.any():
         return Joins(group, joins, [], 0, m.depth)
     if m.depth >= MAX_DEPTH[n] or max_boxes < 2 ** n:

@@ -80,9 +80,9 @@ class Refined(NamedTuple):
 
 #: bytes a leaf of a refined map holds at the peak of ``certify --refine``:
 #: the map's arrays, the signs, the certificate and its adjacency graph (an
-#: edge list). Measured 535 (3.49 GB for the 6.52 M leaves of the paper's 3D
-#: workspace refined from depth 7 by 2 levels); the margin covers the joint
-#: space's fibre proofs
+#: edge list). Measured (peak resident set over leaves made): 535 for the paper's
+#: 3D workspace refined from depth 7 by 2 levels (3.49 GB, 6.52 M leaves), 493 by
+#: 3 levels (12.5 GB, 25.3 M), 509 for its joint space by 3 (11.3 GB, 22.2 M)
 REFINE_BYTES_PER_LEAF = 640
 
 
