@@ -7,7 +7,11 @@ Medians of 5 runs after a warm-up (JIT compiled), in one process:
   what ``udom map`` runs for ``rpr2prr``) and with the generic pipeline on the
   same robot read from ``certify/mechanisms/rpr2prr.toml``
   (``octree.generic``): the ratio is the price of generality;
-* the 3-RPR joint slice rho1 = 17 and the five-bar's spaces.
+* the 3-RPR joint slice rho1 = 17 (rho_max = 55) at depths 10 and 12, against
+  a NumPy grid of its real-root counts of the same resolution as depth 10
+  (:mod:`octree.dense`: 1024^2 companion eigenvalue problems), the
+  baseline of the same run; its boundary and unresolved measures beside;
+* the five-bar's spaces.
 
 Writes ``benchmarks/results/mechanisms.md``. ``--quick``: depth 7, 2 runs.
 """
@@ -19,6 +23,7 @@ import time
 from pathlib import Path
 
 from certify.mechanism import load
+from octree.dense import joint_grid
 from octree.generic import pipeline
 from octree.subdivision import build_map
 
@@ -48,17 +53,24 @@ def main(argv=None):
         tg, mg = median_time(lambda: rpr.build_map(space, sl, depth=depth), runs)
         rows.append((f"rpr2prr {space} {sl}, depth {depth}: dedicated", md.n_leaves, td, 1.0))
         rows.append((f"rpr2prr {space} {sl}, depth {depth}: generic", mg.n_leaves, tg, tg / td))
-    r3 = pipeline(load("3rpr"))
-    d3 = depth - 2
-    t, m = median_time(lambda: r3.build_map("joint", "rho1=17", depth=d3), max(1, runs // 2))
-    rows.append((f"3rpr joint rho1=17, depth {d3}", m.n_leaves, t, None))
+    r3 = pipeline(load("3rpr").with_params({"rho_max": "55"}))
+    n = 2 ** depth
+    tg, _ = median_time(lambda: joint_grid(r3, "rho1=17", n), max(1, runs // 2))
+    rows.append((f"3rpr joint rho1=17: NumPy grid {n}^2 of real-root counts (baseline)",
+                 n * n, tg, 1.0))
+    for d3 in (depth, depth + 2):
+        t, m = median_time(lambda: r3.build_map("joint", "rho1=17", depth=d3),
+                           max(1, runs // 2))
+        bnd = float(m.measures()[m.boundary].sum())
+        rows.append((f"3rpr joint rho1=17, depth {d3} (boundary {bnd:.1f} of 3025)",
+                     m.n_leaves, t, t / tg))
     fb = pipeline(load("fivebar"))
     for space in ("joint", "workspace"):
         t, m = median_time(lambda: fb.build_map(space, depth=depth - 2), runs)
         rows.append((f"fivebar {space}, depth {depth - 2}", m.n_leaves, t, None))
     lines = [f"# Mechanism maps ({platform.processor() or platform.machine()}, "
              f"{os.cpu_count()} cores, medians of {runs} runs after a warm-up)", "",
-             "| map | leaves | median s | ratio to dedicated |", "|---|---|---|---|"]
+             "| map | leaves | median s | ratio to baseline |", "|---|---|---|---|"]
     for name, n, t, r in rows:
         lines.append(f"| {name} | {n:,} | {t:.3f} | {'' if r is None else f'x{r:.1f}'} |")
     out = Path(a.out) / "mechanisms.md"

@@ -46,6 +46,7 @@ import numpy as np
 from numba.extending import overload
 
 from . import intervals as ia
+from . import univariate as uv
 from .algebra import PolyBank
 from .derive import Derivation, diff, var_names
 from .jit import JIT_OPTIONS, jit
@@ -95,8 +96,12 @@ class Kernels:
 # ints layout: fixed header, then per reduction, then per leg
 H_DOF, H_NRED, H_NLEG, H_DETA, H_JMODES, H_NDISC, H_DISC, H_F, H_NSC, H_SC, H_RED = \
     0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
-R_STRIDE = 10    # var_owner, G, dG, D, num_x, num_y, definite, D_joint, co_start, degree
-# the gradient rows of G (then of dG) follow the coefficient rows: co_start + degree + 1
+R_STRIDE = 11    # var_owner, G, dG, D, num_x, num_y, definite, D_joint, co_start, degree,
+#                  co_grad (or -1)
+# the gradient rows of G (then of dG) follow the coefficient rows: co_start + degree + 1;
+# co_grad: the gradient rows of each coefficient (nvar a coefficient), for
+# tan_half_test; -1 where a coefficient holds a pose variable (not a family in
+# the joints alone) or the degree exceeds univariate.MAX_COEFFS - 1
 L_STRIDE = 9     # kind, joint_owner, p0, p1, p2, dq, nbranch, two_branch_pos, dF/dX rows
 
 
@@ -164,6 +169,17 @@ def pack(d: Derivation, disc_factors=(), sc_factors=()) -> Kernels:
             index[f"grad_{key}{r}"] = len(polys)
             for v in variables:
                 add(f"d{key}{r}_{v.name}", diff(poly, m, v.name))
+        # the coefficients' gradients (tan_half_test), when the coefficients
+        # are functions of the joints alone
+        cos_ = [c.project_to_context(R) if c.context() is not R else c for c in red.coeffs]
+        pose_rows = {i for v in m.pose for n in var_names(m, v) for i in [names.index(n)]}
+        joint_only = all(not any(e[i] for e in c.monoms() for i in pose_rows) for c in cos_)
+        row[10] = -1
+        if joint_only and red.degree + 1 <= uv.MAX_COEFFS and (m.dof == 2 or red.var == "phi"):
+            row[10] = len(polys)
+            for k, c in enumerate(cos_):
+                for v in variables:
+                    add(f"dco{r}_{k}_{v.name}", diff(c, m, v.name))
         red_rows.extend(row)
     leg_rows = []
     two = 0
@@ -758,11 +774,15 @@ def fibre_work(V, B):
     4-5. the pose on a piece (as ``V``; :func:`_piece_ok`, then
          :func:`no_singular_solution`) and the latter's stack of cells;
     6-8. :func:`det_a_over_pose`'s: the pose box's centre (:func:`ik_box`), the
-         joints' box (dof x 2) and the midpoint enclosures it returns.
+         joints' box (dof x 2) and the midpoint enclosures it returns;
+    9-11. :func:`tan_half_test`'s coefficient rows (two charts), directions and
+          pieces left to the trivariate test.
     """
     return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
             np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 4)),
-            np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V))
+            np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V),
+            np.zeros((2, 3 + 2 * B.shape[0], uv.MAX_COEFFS, 2)), np.empty((B.shape[0], 2)),
+            np.empty((TAN_HALF_LEFTOVERS, 2)))
 
 
 @jit
@@ -781,12 +801,148 @@ def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budg
     return False
 
 
+#: pieces of each chart (or of a length's domain) that tan_half_test starts from
+TAN_HALF_PIECES = 8
+#: its budget of pieces per box (each costs a few Horner steps of the degree)
+TAN_HALF_BUDGET = 4000
+#: pieces of t narrower than this and still undecided are handed to the
+#: trivariate test near a zero of D (tan_half_test), at most this many
+TAN_HALF_LEFTOVER = 2.0 ** -12
+TAN_HALF_LEFTOVERS = 4
+
+
+@jit
+def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw):
+    """The fibre test in the reduced variable alone: no real double root of G.
+
+    Reduction ``r``'s coefficients ``c_k`` (of ``t = tan(phi/2)``, or of the
+    reduced length) are functions of the joints alone (``co_grad >= 0``,
+    :func:`pack`). They are enclosed once for the box: at its centre ``M``
+    (thin rows) with their gradients over the box ``V`` (the centred form in
+    the joints, when ``B`` has finite rows), or over ``V`` (natural form,
+    ``B[0, 0]`` NaN). Then :func:`certify.univariate.no_double_root` proves
+    that no polynomial of the family has a double root: in the two charts
+    ``|t| <= 1`` and ``|1/t| <= 1`` (the reversed coefficients; ``1/t = 0`` is
+    phi = pi, where the degree drops) for an angle, which together cover the
+    circle, or on the length's domain ``[lo, hi]`` with both ends proved no
+    root. ``H(phi) = cos(phi/2)^n P(tan(phi/2)) = sin(phi/2)^n R(cot(phi/2))``
+    differs from each chart's polynomial by a factor that does not vanish in
+    it, so a simple root of the chart is a simple root of ``H``: the real
+    roots on the circle are simple for every joint point of the box, and
+    their number is constant on it (the box is connected). These are the
+    roots the point labels count (:func:`octree.generic._solutions`, the
+    root at infinity included). The caller applies it to definite
+    reductions only, where a simple root is a solution with det A non-zero
+    (:func:`_piece_ok`).
+
+    Near a zero of the elimination's degeneracy factor D the reduced
+    polynomial can have a double root that is no solution (the 3-RPR's
+    square factor of its discriminant), or two close roots that no joint box
+    of the map separates. The pieces of ``t`` that stay undecided down to
+    :data:`TAN_HALF_LEFTOVER` are kept (at most :data:`TAN_HALF_LEFTOVERS`):
+    each is turned into its range of the reduced variable, refused at once
+    if D excludes 0 there (no other test can do better: the box is most
+    likely on a true boundary), else handed to the trivariate pieces and the
+    equations (:func:`_pieces`) with the rest of ``budget``. The proofs
+    combine: every point of the circle lies in a piece where G has no root,
+    one simple root, or no singular solution. ``fw``: :func:`fibre_work`.
+    """
+    o = H_RED + r * R_STRIDE
+    cg = ints[o + 10]
+    n = ints[o + 9]
+    if cg < 0 or n < 1:
+        return False
+    co = ints[o + 8]
+    var = ints[o]
+    C, dq, stack, left = fw[9], fw[10], fw[3], fw[11]
+    nvar = B.shape[0]
+    centred = not math.isnan(B[0, 0])
+    q = 0
+    if centred:
+        mlo, mhi = _mid_tables(bk, plo, phi, V.shape[0])
+        _prepare(bk, M, mlo, mhi)
+        for k in range(n + 1):
+            e = _value(bk, co + k, M, mlo, mhi)
+            C[0, 0, k, 0], C[0, 0, k, 1] = e[0], e[1]
+        _prepare(bk, V, plo, phi)
+        for j in range(nvar):
+            if j == var or B[j, 0] == B[j, 1]:
+                continue
+            mid = 0.5 * (B[j, 0] + B[j, 1])
+            d = ia.sub((B[j, 0], B[j, 1]), (mid, mid))
+            dq[q, 0], dq[q, 1] = d[0], d[1]
+            for k in range(n + 1):
+                e = _value(bk, cg + k * nvar + j, V, plo, phi)
+                C[0, 3 + 2 * q, k, 0], C[0, 3 + 2 * q, k, 1] = e[0], e[1]
+            q += 1
+    else:
+        _prepare(bk, V, plo, phi)
+        for k in range(n + 1):
+            e = _value(bk, co + k, V, plo, phi)
+            C[0, 0, k, 0], C[0, 0, k, 1] = e[0], e[1]
+    uv.prepare(C[0], n, q)
+    minw = 2.0 ** -24
+    nleft = 0
+    used = 0
+    if ints[H_DOF] == 3:
+        for chart in range(2):
+            if chart == 1:
+                uv.reverse(C[0, 0], n, C[1, 0])
+                for j in range(q):
+                    uv.reverse(C[0, 3 + 2 * j], n, C[1, 3 + 2 * j])
+                uv.prepare(C[1], n, q)
+            u, k = uv.no_double_root(C[chart], n, q, dq, -1.0, 1.0, TAN_HALF_PIECES,
+                                     TAN_HALF_BUDGET - used, minw, TAN_HALF_LEFTOVER, stack,
+                                     left[nleft:])
+            if u < 0:
+                return False
+            for e in range(nleft, nleft + k):
+                # the piece's angles, rounded outwards: phi = 2 atan(t) in the
+                # first chart, 2 atan2(1, u) (in [pi/2, 3 pi/2]) in the second
+                if chart == 0:
+                    p0, p1 = 2.0 * math.atan(left[e, 0]), 2.0 * math.atan(left[e, 1])
+                else:
+                    p0, p1 = 2.0 * math.atan2(1.0, left[e, 1]), 2.0 * math.atan2(1.0, left[e, 0])
+                left[e, 0] = p0 - 1e-15 * (1.0 + abs(p0))
+                left[e, 1] = p1 + 1e-15 * (1.0 + abs(p1))
+            used += u
+            nleft += k
+    else:
+        a, b = lo[var], hi[var]
+        for e in (a, b):
+            g = uv._centred(C[0], n, q, dq, (e, e), False)
+            if not (g[0] > 0.0 or g[1] < 0.0):
+                return False
+        used, nleft = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES, TAN_HALF_BUDGET,
+                                        minw * (b - a), TAN_HALF_LEFTOVER * (b - a), stack,
+                                        left)
+        if used < 0:
+            return False
+    if nleft == 0:
+        return True
+    W = fw[2]
+    W[:, :] = V
+    for e in range(nleft):
+        set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
+        D = _ev(bk, ints[o + 3], W, plo, phi)
+        if D[0] > 0.0 or D[1] < 0.0:
+            return False
+    centred = not math.isnan(B[0, 0])
+    for e in range(nleft):
+        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
+                    left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget)
+        if u < 0:
+            return False
+        budget -= u
+    return True
+
+
 @jit
 def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B, fw):
     o = H_RED + r * R_STRIDE
     var = ints[o]
     centred = not math.isnan(B[0, 0])
-    Bw, M, W, stack = fw[0], fw[1], fw[2], fw[3]
+    Bw, M, W = fw[0], fw[1], fw[2]
     Bw[:, :] = B
     M[:, :] = V
     if centred:
@@ -795,6 +951,8 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
                 mid = 0.5 * (B[j, 0] + B[j, 1])
                 set_variable(M, roles, owner, j, mid, mid)
     a, b = lo[var], hi[var]
+    if ints[o + 6] == 1 and not check_modes and ints[o + 10] >= 0:
+        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw)
     W[:, :] = V
     if ints[H_DOF] == 2:
         # a length: no root may reach the ends of its domain
@@ -803,19 +961,35 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
             g = _ev(bk, ints[o + 1], W, plo, phi)
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
-    span = b - a
+    return _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
+                   a, b, FIBRE_PIECES, b - a, budget) >= 0
+
+
+@jit
+def _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw, a, b,
+            npieces, span, budget):
+    """The fibre test's pieces of the reduced variable over ``[a, b]``
+    (:func:`_piece_ok`, then the equations near a zero of D): the pieces used,
+    negative when it failed. ``span`` is the variable's whole range (the
+    relative widths are of it); ``fw[0]`` and ``fw[1]`` hold the box and the
+    centre of every variable but the reduced one (:func:`_fibre_one`)."""
+    o = H_RED + r * R_STRIDE
+    var = ints[o]
+    Bw, M, W, stack = fw[0], fw[1], fw[2], fw[3]
+    W[:, :] = V
     n = 0
-    for k in range(FIBRE_PIECES):
-        stack[n, 0] = a + span * k / FIBRE_PIECES
-        stack[n, 1] = a + span * (k + 1) / FIBRE_PIECES
+    for k in range(npieces):
+        stack[n, 0] = a + (b - a) * k / npieces
+        stack[n, 1] = a + (b - a) * (k + 1) / npieces
         n += 1
+    stack[npieces - 1, 1] = b
     used = 0
     while n > 0:
         n -= 1
         p0, p1 = stack[n, 0], stack[n, 1]
         used += 1
         if used > budget:
-            return False
+            return -used
         set_variable(W, roles, owner, var, p0, p1)
         if centred:
             Bw[var, 0], Bw[var, 1] = p0, p1
@@ -829,14 +1003,14 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
             if no_singular_solution(bk, ints, roles, owner, lo, hi, W, plo, phi, fw[4],
                                     fw[5]):
                 continue
-            return False
+            return -used
         if p1 - p0 < FIBRE_MIN_WIDTH * span or n + 2 > stack.shape[0]:
-            return False
+            return -used
         mid = 0.5 * (p0 + p1)
         stack[n, 0], stack[n, 1] = mid, p1
         stack[n + 1, 0], stack[n + 1, 1] = p0, mid
         n += 2
-    return True
+    return used
 
 
 @jit

@@ -321,12 +321,8 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
     for j in range(ndof):
         mid = 0.5 * (blo[j] + bhi[j])
         fb.set_variable(M, roles, owner, ndof + j, mid, mid)
-    if fb.disc_test(bk, ints, V, M, B, plo, phi):
-        return J_MODE | J_DKP if _modes_ok(bk, ints, V, plo, phi) else J_DKP
     if not _modes_ok(bk, ints, V, plo, phi):
         bits = 0
-    # the 3-RPR's discriminant factor (degree 24) is too wide to decide most
-    # boxes: the fibre test keeps its full budget in the joint space
     if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B,
                         fw):
         bits |= J_DKP
