@@ -85,6 +85,26 @@ def decode(space: int, code) -> dict:
             "dkp": (code >> 2) & 7, "dkp_pos": (code >> 5) & 7, "dkp_neg": (code >> 8) & 7}
 
 
+def valid_codes(space: int, codes) -> np.ndarray:
+    """Which codes are labels of the layout above (or -1, a boundary leaf).
+
+    A workspace code is 0 (unreachable) or has bit 0 set, at most 8 bits and
+    ``dkp_in_aspect <= dkp``; a joint code has at most 12 bits (bit 11: the
+    third leg's mode, :meth:`octree.generic.Pipeline.decode`) and
+    ``dkp_pos + dkp_neg == dkp``.
+
+    >>> valid_codes(WORKSPACE, np.array([-1, 0, 1 | 2 << 2 | 1 << 5, 99])).tolist()
+    [True, True, True, False]
+    """
+    c = np.asarray(codes, dtype=np.int64)
+    n, a, b = (c >> 2) & 7, (c >> 5) & 7, (c >> 8) & 7
+    if space == WORKSPACE:
+        ok = (c == 0) | (((c & 1) == 1) & (c < 256) & (a <= n))
+    else:
+        ok = (c >= 0) & (c < 4096) & (a + b == n)
+    return ok | (c == -1)
+
+
 #: (bit shift, mask) of each count field of a code, per space
 _COUNTS = ({"dkp": (2, 7), "dkp_in_aspect": (5, 7)},
            {"dkp": (2, 7), "dkp_pos": (5, 7), "dkp_neg": (8, 7)})

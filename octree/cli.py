@@ -791,14 +791,37 @@ def cmd_figures(args) -> int:
     return 0
 
 
-def _depth(text):
+def _depth(text, least=0):
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"depth {text!r} is not a whole number")
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"depth {v} must be >= 0")
+    if v < least:
+        raise argparse.ArgumentTypeError(f"{v} must be >= {least}")
     return v
+
+
+def _map_depth(text):
+    """A map's depth: at least 1 (depth 0 is the whole domain as one leaf)."""
+    return _depth(text, 1)
+
+
+_map_depth.__name__ = "depth"
+
+
+def _negative_values(argv):
+    """``--centre -1,2`` as ``--centre=-1,2``: argparse reads a value that starts
+    with a minus as an option unless it is a plain number (``-1``), so lists
+    of numbers (``-1,2``, ``"-1,1; 0,0.5"``) are joined to their option."""
+    import re
+    out = []
+    for tok in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] \
+                and re.match(r"^-[\d.]", tok):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
 
 
 def _positive(option: str, what: str):
@@ -851,7 +874,8 @@ def parser() -> argparse.ArgumentParser:
     mp.add_argument("space", help="workspace or joint")
     mp.add_argument("--slice", help="fix one coordinate, e.g. y=0.5 or "
                     "alpha2=asin(1/6); without it the 3D space is mapped")
-    mp.add_argument("--depth", type=_depth, default=10, help="maximum level (default 10)")
+    mp.add_argument("--depth", type=_map_depth, default=10,
+                    help="maximum level, >= 1 (default 10)")
     mp.add_argument("--min-depth", type=_depth, default=None,
                     help="no leaf above this level (default min(4, depth))")
     mp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
@@ -911,7 +935,7 @@ def parser() -> argparse.ArgumentParser:
                     help="RPR-2PRR: y=VALUE (default: the 3D workspace); another 3-DOF "
                          "mechanism: NAME=VALUE of its workspace, e.g. phi=0.5; none for a "
                          "2-DOF one")
-    an.add_argument("--depth", type=_depth, default=None,
+    an.add_argument("--depth", type=_map_depth, default=None,
                     help="map depth (RPR-2PRR: 10 for a slice, 6 in 3D; another mechanism: "
                          "9 for a 2-DOF workspace, 8 for a slice, 6 in 3D)")
     an.add_argument("--mode", type=int, action="append", default=None,
@@ -929,7 +953,7 @@ def parser() -> argparse.ArgumentParser:
     tr.add_argument("--path", default=None,
                     help="'x,phi; x,phi; ...' (default: the paper's Fig. 10 path); for "
                          "another mechanism the two free pose variables, e.g. 'x,y; x,y'")
-    tr.add_argument("--depth", type=_depth, default=10,
+    tr.add_argument("--depth", type=_map_depth, default=10,
                     help="depth of the fast map that locates the path's basic regions "
                     "(default 10; the crossings are proved whatever the depth)")
     tr.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
@@ -959,7 +983,7 @@ def parser() -> argparse.ArgumentParser:
                         epilog=_figure_names)
     fg.add_argument("-o", "--output", required=True, help="folder for NAME.png and NAME.md "
                     "(created if missing)")
-    fg.add_argument("--depth", type=_depth, default=10, help="map depth (default 10)")
+    fg.add_argument("--depth", type=_map_depth, default=10, help="map depth (default 10)")
     fg.add_argument("--only", help="comma-separated figure names (listed below)")
     fg.add_argument("--depth-3d", type=_depth, default=None,
                     help="octree depth of spaces_3d (default min(--depth - 3, 7))")
@@ -977,7 +1001,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else argv))
     try:
         _check_outputs(args)
         return args.func(args)

@@ -273,6 +273,13 @@ class Map:
                            int(meta["depth"]), int(meta["min_depth"]))
         if why is not None:
             raise InputError(f"{path}: {why}; the file is corrupt")
+        from certify.labels import valid_codes
+        for key in ("label", "seen"):
+            bad = ~valid_codes(region.space, arrays[key])
+            if bad.any():
+                raise InputError(f"{path}: {int(bad.sum())} {key} code(s) are no labels "
+                                 f"(e.g. {int(np.asarray(arrays[key])[bad][0])}); the file "
+                                 "is corrupt")
         return cls(region=region, geom=geom, depth=int(meta["depth"]),
                    min_depth=int(meta["min_depth"]), seconds=float(meta["seconds"]),
                    extra=meta.get("extra", {}), status=status, **arrays)
