@@ -775,14 +775,14 @@ def fibre_work(V, B):
          :func:`no_singular_solution`) and the latter's stack of cells;
     6-8. :func:`det_a_over_pose`'s: the pose box's centre (:func:`ik_box`), the
          joints' box (dof x 2) and the midpoint enclosures it returns;
-    9-11. :func:`tan_half_test`'s coefficient rows (two charts), directions and
-          pieces left to the trivariate test.
+    9-12. :func:`tan_half_test`'s coefficient rows (two charts), directions,
+          pieces left to the trivariate test and pieces that may hold a root.
     """
     return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
             np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 4)),
             np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V),
             np.zeros((2, 3 + 2 * B.shape[0], uv.MAX_COEFFS, 2)), np.empty((B.shape[0], 2)),
-            np.empty((TAN_HALF_LEFTOVERS, 2)))
+            np.empty((TAN_HALF_LEFTOVERS, 2)), np.empty((TAN_HALF_ROOTS, 2)))
 
 
 @jit
@@ -809,10 +809,13 @@ TAN_HALF_BUDGET = 4000
 #: trivariate test near a zero of D (tan_half_test), at most this many
 TAN_HALF_LEFTOVER = 2.0 ** -12
 TAN_HALF_LEFTOVERS = 4
+#: pieces that may hold a root, kept to prove det A there (indefinite reductions)
+TAN_HALF_ROOTS = 32
 
 
 @jit
-def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw):
+def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_modes, budget,
+                  fw):
     """The fibre test in the reduced variable alone: no real double root of G.
 
     Reduction ``r``'s coefficients ``c_k`` (of ``t = tan(phi/2)``, or of the
@@ -831,9 +834,12 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
     roots on the circle are simple for every joint point of the box, and
     their number is constant on it (the box is connected). These are the
     roots the point labels count (:func:`octree.generic._solutions`, the
-    root at infinity included). The caller applies it to definite
-    reductions only, where a simple root is a solution with det A non-zero
-    (:func:`_piece_ok`).
+    root at infinity included). For a definite reduction a simple root is a
+    solution with det A non-zero (:func:`_piece_ok`); otherwise, and with
+    ``check_modes``, each piece that may hold a root is turned into its range
+    of the variable, where the pose (``num / D``, D proved non-zero), det A
+    and the legs' signs (``check_modes``) must exclude 0, as in
+    :func:`_piece_ok`.
 
     Near a zero of the elimination's degeneracy factor D the reduced
     polynomial can have a double root that is no solution (the 3-RPR's
@@ -882,7 +888,11 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
             C[0, 0, k, 0], C[0, 0, k, 1] = e[0], e[1]
     uv.prepare(C[0], n, q)
     minw = 2.0 ** -24
+    # root pieces are needed where a simple root must also be shown to carry
+    # det A (and the leg signs) away from 0: an indefinite reduction, or modes
+    roots = fw[12] if (ints[o + 6] == 0 or check_modes) else fw[12][:0]
     nleft = 0
+    nroot = 0
     used = 0
     if ints[H_DOF] == 3:
         for chart in range(2):
@@ -891,37 +901,41 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
                 for j in range(q):
                     uv.reverse(C[0, 3 + 2 * j], n, C[1, 3 + 2 * j])
                 uv.prepare(C[1], n, q)
-            u, k = uv.no_double_root(C[chart], n, q, dq, -1.0, 1.0, TAN_HALF_PIECES,
-                                     TAN_HALF_BUDGET - used, minw, TAN_HALF_LEFTOVER, stack,
-                                     left[nleft:])
+            u, k, nr = uv.no_double_root(C[chart], n, q, dq, -1.0, 1.0, TAN_HALF_PIECES,
+                                         TAN_HALF_BUDGET - used, minw, TAN_HALF_LEFTOVER,
+                                         stack, left[nleft:], roots[nroot:])
             if u < 0:
                 return False
-            for e in range(nleft, nleft + k):
-                # the piece's angles, rounded outwards: phi = 2 atan(t) in the
-                # first chart, 2 atan2(1, u) (in [pi/2, 3 pi/2]) in the second
-                if chart == 0:
-                    p0, p1 = 2.0 * math.atan(left[e, 0]), 2.0 * math.atan(left[e, 1])
-                else:
-                    p0, p1 = 2.0 * math.atan2(1.0, left[e, 1]), 2.0 * math.atan2(1.0, left[e, 0])
-                left[e, 0] = p0 - 1e-15 * (1.0 + abs(p0))
-                left[e, 1] = p1 + 1e-15 * (1.0 + abs(p1))
+            _chart_angles(left, nleft, nleft + k, chart)
+            _chart_angles(roots, nroot, nroot + nr, chart)
             used += u
             nleft += k
+            nroot += nr
     else:
         a, b = lo[var], hi[var]
         for e in (a, b):
             g = uv._centred(C[0], n, q, dq, (e, e), False)
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
-        used, nleft = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES, TAN_HALF_BUDGET,
-                                        minw * (b - a), TAN_HALF_LEFTOVER * (b - a), stack,
-                                        left)
+        used, nleft, nroot = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES,
+                                               TAN_HALF_BUDGET, minw * (b - a),
+                                               TAN_HALF_LEFTOVER * (b - a), stack, left, roots)
         if used < 0:
+            return False
+    W = fw[2]
+    W[:, :] = V
+    for e in range(nroot):
+        # the pose of the one root the piece may hold, and its det A (legs' signs)
+        set_variable(W, roles, owner, var, roots[e, 0], roots[e, 1])
+        if not _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi):
+            return False
+        da = _ev(bk, ints[H_DETA], W, plo, phi)
+        if not (da[0] > 0.0 or da[1] < 0.0):
+            return False
+        if check_modes and not _legs_proved(bk, ints, W, plo, phi):
             return False
     if nleft == 0:
         return True
-    W = fw[2]
-    W[:, :] = V
     for e in range(nleft):
         set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
         D = _ev(bk, ints[o + 3], W, plo, phi)
@@ -929,11 +943,39 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
             return False
     centred = not math.isnan(B[0, 0])
     for e in range(nleft):
-        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
+        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
                     left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget)
         if u < 0:
             return False
         budget -= u
+    return True
+
+
+@jit
+def _chart_angles(rows, start, stop, chart):
+    """Turn rows ``start:stop`` of chart pieces into angle ranges, rounded
+    outwards: phi = 2 atan(t) in the first chart (|t| <= 1), 2 atan2(1, u)
+    (in [pi/2, 3 pi/2]) in the second (u = 1/t, |u| <= 1). Identity for a
+    length (a 2-DOF reduction has no chart)."""
+    for e in range(start, stop):
+        if chart == 0:
+            p0, p1 = 2.0 * math.atan(rows[e, 0]), 2.0 * math.atan(rows[e, 1])
+        else:
+            p0, p1 = 2.0 * math.atan2(1.0, rows[e, 1]), 2.0 * math.atan2(1.0, rows[e, 0])
+        rows[e, 0] = p0 - 1e-15 * (1.0 + abs(p0))
+        rows[e, 1] = p1 + 1e-15 * (1.0 + abs(p1))
+
+
+@jit
+def _legs_proved(bk, ints, W, plo, phi):
+    """Do the two-branch legs' signs dF_i/dq_i exclude 0 over ``W``?"""
+    base = H_RED + ints[H_NRED] * R_STRIDE
+    for i in range(ints[H_NLEG]):
+        lo_ = base + i * L_STRIDE
+        if ints[lo_ + 6] == 2:
+            s = _ev(bk, ints[lo_ + 5], W, plo, phi)
+            if not (s[0] > 0.0 or s[1] < 0.0):
+                return False
     return True
 
 
@@ -951,8 +993,9 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
                 mid = 0.5 * (B[j, 0] + B[j, 1])
                 set_variable(M, roles, owner, j, mid, mid)
     a, b = lo[var], hi[var]
-    if ints[o + 6] == 1 and not check_modes and ints[o + 10] >= 0:
-        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw)
+    if ints[o + 10] >= 0:
+        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_modes,
+                             budget, fw)
     W[:, :] = V
     if ints[H_DOF] == 2:
         # a length: no root may reach the ends of its domain

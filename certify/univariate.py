@@ -110,7 +110,7 @@ def prepare(C, n, q):
 
 
 @jit
-def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack, left):
+def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack, left, roots):
     """Prove that no polynomial of the family has a double root in ``[a, b]``.
 
     The family: ``P(t) = A(t) + sum_j G_j(t) e_j`` with ``e_j`` in ``dq[j]``,
@@ -124,12 +124,15 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
     ``leftover`` that neither test decides is written to ``left`` (for
     another proof, by the caller): it extends the last row when it touches
     it (the pieces are taken from left to right), else takes the next row
-    while rows remain. ``stack``
-    (at least ``(64 + pieces, 2)``) is scratch.
+    while rows remain. Where ``roots`` has rows, each piece on which ``P'``
+    excludes 0 and ``P`` does not (one simple root may lie there) is written
+    to it, for a caller that must prove more of the root (the sign of det A).
+    ``stack`` (at least ``(64 + pieces, 2)``) is scratch.
 
-    Returns ``(used, k)``: the pieces used (negative when the proof failed:
-    budget, width, stack or ``left`` exhausted) and the rows of ``left``
-    filled; ``k = 0`` with ``used >= 0`` proves the claim on all of ``[a, b]``.
+    Returns ``(used, k, r)``: the pieces used (negative when the proof
+    failed: budget, width, stack, ``left`` or ``roots`` exhausted) and the
+    rows of ``left`` and of ``roots`` filled; ``k = 0`` with ``used >= 0``
+    proves the claim on all of ``[a, b]``.
     """
     top = 0
     for k in range(pieces):
@@ -140,18 +143,24 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
     stack[pieces - 1, 1] = b
     used = 0
     k = 0
+    r = 0
     while top > 0:
         top -= 1
         p0, p1 = stack[top, 0], stack[top, 1]
         used += 1
         if used > budget:
-            return -used, k
+            return -used, k, r
         T = (p0, p1)
         g = _centred(C, n, q, dq, T, False)
         if g[0] > 0.0 or g[1] < 0.0:
             continue
         dg = _centred(C, n, q, dq, T, True)
         if dg[0] > 0.0 or dg[1] < 0.0:
+            if roots.shape[0] > 0:
+                if r == roots.shape[0]:
+                    return -used, k, r
+                roots[r, 0], roots[r, 1] = p0, p1
+                r += 1
             continue
         if p1 - p0 < leftover:
             # pieces are taken left to right: one that touches the last row extends it
@@ -163,9 +172,9 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
                 k += 1
                 continue
         if p1 - p0 < min_width or top + 2 > stack.shape[0]:
-            return -used, k
+            return -used, k, r
         mid = 0.5 * (p0 + p1)
         stack[top, 0], stack[top, 1] = mid, p1
         stack[top + 1, 0], stack[top + 1, 1] = p0, mid
         top += 2
-    return used, k
+    return used, k, r

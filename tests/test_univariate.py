@@ -83,7 +83,8 @@ def _family(centre, grads, dq):
 def _run(C, n, q, dq, a=-1.0, b=1.0, leftover=0.0, left_rows=0):
     stack = np.empty((80, 2))
     left = np.empty((left_rows, 2))
-    return uv.no_double_root(C, n, q, dq, a, b, 8, 4000, 2.0 ** -24, leftover, stack, left)
+    return uv.no_double_root(C, n, q, dq, a, b, 8, 4000, 2.0 ** -24, leftover, stack, left,
+                             np.empty((0, 2)))[:2]
 
 
 def test_simple_roots_proved_and_double_root_refused():
@@ -98,9 +99,25 @@ def test_simple_roots_proved_and_double_root_refused():
     used, k = _run(C, n, 1, dq)
     assert used < 0
     left = np.empty((4, 2))
-    used, k = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 2.0 ** -6,
-                                np.empty((80, 2)), left)
+    used, k, _ = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 2.0 ** -6,
+                                   np.empty((80, 2)), left, np.empty((0, 2)))
     assert used < 0 or (k >= 1 and any(left[i, 0] <= 1 / 3 <= left[i, 1] for i in range(k)))
+
+
+def test_root_pieces_hold_every_real_root():
+    """With rows for them, the pieces that may hold a simple root are listed:
+    (t - 1/2)(t + 1/4) has its two roots each in one listed piece."""
+    C, n, dq = _family([-0.125, -0.25, 1.0], [[1.0, 0.0, 0.0]], [(-1e-3, 1e-3)])
+    roots = np.empty((8, 2))
+    used, k, r = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 0.0,
+                                   np.empty((80, 2)), np.empty((0, 2)), roots)
+    assert used > 0 and k == 0 and r >= 2
+    for t in (0.5, -0.25):
+        assert any(roots[i, 0] <= t <= roots[i, 1] for i in range(r))
+    # no rows left for them: the proof fails rather than drop a root
+    used, _, _ = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 0.0,
+                                   np.empty((80, 2)), np.empty((0, 2)), np.empty((1, 2)))
+    assert used < 0
 
 
 def test_leftovers_are_merged_and_cover_the_undecided():
@@ -109,8 +126,8 @@ def test_leftovers_are_merged_and_cover_the_undecided():
     1/3 +- 0.05, wider than one piece of the threshold."""
     C, n, dq = _family([1.0 / 9.0, -2.0 / 3.0, 1.0], [[1.0, 1.0, 0.0]], [(-0.1, 0.1)])
     left = np.empty((4, 2))
-    used, k = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 2.0 ** -5,
-                                np.empty((80, 2)), left)
+    used, k, _ = uv.no_double_root(C, n, 1, dq, -1.0, 1.0, 8, 4000, 2.0 ** -24, 2.0 ** -5,
+                                   np.empty((80, 2)), left, np.empty((0, 2)))
     assert used > 0 and k == 1
     assert left[0, 0] < 1 / 3 < left[0, 1] and left[0, 1] - left[0, 0] > 2.0 ** -5
 
