@@ -13,7 +13,8 @@ Medians of 5 runs after a warm-up (JIT compiled), in one process:
   baseline of the same run; its boundary and unresolved measures beside;
 * the five-bar's spaces.
 
-Writes ``benchmarks/results/mechanisms.md``. ``--quick``: depth 7, 2 runs.
+Writes ``benchmarks/results/mechanisms.md``. ``--quick``: depth 7 (the 3-RPR at
+5 and 6), 2 runs, no cold start.
 """
 import argparse
 import os
@@ -28,14 +29,36 @@ from octree.generic import pipeline
 from octree.subdivision import build_map
 
 
-def median_time(fn, runs):
-    fn()
+def median_time(fn, runs, warm=None):
+    """Median seconds of ``runs`` calls of ``fn`` after one warm-up call (of
+    ``warm`` when given: a smaller map that compiles the same kernels)."""
+    (warm or fn)()
     ts = []
     for _ in range(runs):
         t = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t)
     return statistics.median(ts), out
+
+
+def cold_start(depth):
+    """The first ``udom map`` of the 3-RPR's slice after an install (an empty
+    kernel cache: every kernel compiles) against the same command with the cache
+    filled, each in a fresh process."""
+    import subprocess
+    import sys
+    import tempfile
+    cmd = [sys.executable, "-m", "octree", "map", "joint", "--mechanism", "3rpr",
+           "--slice", "rho1=17", "--depth", str(depth), "--quiet"]
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, UDOM_CACHE_DIR=cache)
+        for what in ("cold cache (compiles)", "warm cache"):
+            t = time.perf_counter()
+            subprocess.run(cmd, env=env, check=True, capture_output=True)
+            out.append((f"first udom map, 3rpr slice depth {depth}, {what}", 0,
+                        time.perf_counter() - t, None))
+    return out
 
 
 def main(argv=None):
@@ -58,12 +81,23 @@ def main(argv=None):
     tg, _ = median_time(lambda: joint_grid(r3, "rho1=17", n), max(1, runs // 2))
     rows.append((f"3rpr joint rho1=17: NumPy grid {n}^2 of real-root counts (baseline)",
                  n * n, tg, 1.0))
-    for d3 in (depth, depth + 2):
+    for d3 in ((5, 6) if a.quick else (depth, depth + 2)):
         t, m = median_time(lambda: r3.build_map("joint", "rho1=17", depth=d3),
-                           max(1, runs // 2))
+                           1 if d3 > depth else max(1, runs // 2),
+                           warm=lambda: r3.build_map("joint", "rho1=17", depth=5))
         bnd = float(m.measures()[m.boundary].sum())
         rows.append((f"3rpr joint rho1=17, depth {d3} (boundary {bnd:.1f} of 3025)",
                      m.n_leaves, t, t / tg))
+    data = Path(__file__).parent.parent / "tests" / "data" / "3prr_long.toml"
+    pl = pipeline(load(str(data)))
+    d4 = depth - 2
+    t, m = median_time(lambda: pl.build_map("joint", "rho1=17", depth=d4), 1,
+                       warm=lambda: pl.build_map("joint", "rho1=17", depth=4))
+    bnd = float(m.measures()[m.boundary].sum())
+    rows.append((f"3prr-long joint rho1=17, depth {d4} (boundary {bnd:.1f} of 2025)",
+                 m.n_leaves, t, None))
+    if not a.quick:
+        rows += cold_start(d4 - 2)
     fb = pipeline(load("fivebar"))
     for space in ("joint", "workspace"):
         t, m = median_time(lambda: fb.build_map(space, depth=depth - 2), runs)

@@ -775,14 +775,16 @@ def fibre_work(V, B):
          :func:`no_singular_solution`) and the latter's stack of cells;
     6-8. :func:`det_a_over_pose`'s: the pose box's centre (:func:`ik_box`), the
          joints' box (dof x 2) and the midpoint enclosures it returns;
-    9-12. :func:`tan_half_test`'s coefficient rows (two charts), directions,
-          pieces left to the trivariate test and pieces that may hold a root.
+    9-14. :func:`tan_half_test`'s coefficient rows (two charts), directions,
+          pieces left to the trivariate test and pieces that may hold a root;
+          the box and centre of :func:`_det_a_nonzero`.
     """
     return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
             np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 4)),
             np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V),
             np.zeros((2, 3 + 2 * B.shape[0], uv.MAX_COEFFS, 2)), np.empty((B.shape[0], 2)),
-            np.empty((TAN_HALF_LEFTOVERS, 2)), np.empty((TAN_HALF_ROOTS, 2)))
+            np.empty((TAN_HALF_LEFTOVERS, 2)), np.empty((TAN_HALF_ROOTS, 2)),
+            np.empty_like(B), np.empty_like(V))
 
 
 @jit
@@ -839,7 +841,8 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
     ``check_modes``, each piece that may hold a root is turned into its range
     of the variable, where the pose (``num / D``, D proved non-zero), det A
     and the legs' signs (``check_modes``) must exclude 0, as in
-    :func:`_piece_ok`.
+    :func:`_piece_ok`; a piece where they do not is split by the trivariate
+    pieces (:func:`_pieces`) within ``budget``.
 
     Near a zero of the elimination's degeneracy factor D the reduced
     polynomial can have a double root that is no solution (the 3-RPR's
@@ -923,25 +926,31 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
         if used < 0:
             return False
     W = fw[2]
-    W[:, :] = V
+    centred = not math.isnan(B[0, 0])
     for e in range(nroot):
-        # the pose of the one root the piece may hold, and its det A (legs' signs)
+        # the pose of the one root the piece may hold, and its det A (legs' signs);
+        # where they are not proved on the whole piece, the trivariate pieces
+        # split it (:func:`_pieces`, which prove the same of each part)
+        W[:, :] = V
         set_variable(W, roles, owner, var, roots[e, 0], roots[e, 1])
-        if not _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi):
+        if _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi) and \
+                _det_a_nonzero(bk, ints, roles, owner, var, roots[e, 0], roots[e, 1], V, B, W,
+                               plo, phi, fw[13], fw[14]) and \
+                (not check_modes or _legs_proved(bk, ints, W, plo, phi)):
+            continue
+        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
+                    roots[e, 0], roots[e, 1], 2, hi[var] - lo[var], budget)
+        if u < 0:
             return False
-        da = _ev(bk, ints[H_DETA], W, plo, phi)
-        if not (da[0] > 0.0 or da[1] < 0.0):
-            return False
-        if check_modes and not _legs_proved(bk, ints, W, plo, phi):
-            return False
+        budget -= u
     if nleft == 0:
         return True
+    W[:, :] = V
     for e in range(nleft):
         set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
         D = _ev(bk, ints[o + 3], W, plo, phi)
         if D[0] > 0.0 or D[1] < 0.0:
             return False
-    centred = not math.isnan(B[0, 0])
     for e in range(nleft):
         u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
                     left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget)
@@ -949,6 +958,42 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
             return False
         budget -= u
     return True
+
+
+@jit
+def _det_a_nonzero(bk, ints, roles, owner, var, p0, p1, V, B, W, plo, phi, Bc, Mc):
+    """Does det A exclude 0 over the piece's pose ``W`` (the reduced variable in
+    ``[p0, p1]``, the others from ``num / D``) and the joints of ``V``?
+
+    The natural enclosure, intersected with the centred form over the box of
+    every variable (the pose rows' hulls, the piece, the joints' box ``B``)
+    when the joints' box is known: the rejected alternative, the natural form
+    alone, left most of a long-railed 3-PRR's joint slice undecided (the
+    pose's enclosure repeats the joints).
+    """
+    nat = _ev(bk, ints[H_DETA], W, plo, phi)
+    if nat[0] > 0.0 or nat[1] < 0.0:
+        return True
+    if math.isnan(B[0, 0]):
+        return False
+    dof = ints[H_DOF]
+    Bc[:, :] = B
+    for j in range(dof):
+        if j == var:
+            Bc[j, 0], Bc[j, 1] = p0, p1
+        else:
+            rr = _row(roles, owner, j, ROLE_LENGTH)
+            if rr < 0:
+                return False
+            Bc[j, 0], Bc[j, 1] = W[rr, 0], W[rr, 1]
+        if not (math.isfinite(Bc[j, 0]) and math.isfinite(Bc[j, 1])):
+            return False
+    Mc[:, :] = W
+    for j in range(Bc.shape[0]):
+        mid = 0.5 * (Bc[j, 0] + Bc[j, 1])
+        set_variable(Mc, roles, owner, j, mid, mid)
+    da = centred_form(bk, ints[H_DETA], ints[H_DETA] + 1, W, Mc, Bc, plo, phi)
+    return da[0] > 0.0 or da[1] < 0.0
 
 
 @jit
@@ -993,7 +1038,12 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
                 mid = 0.5 * (B[j, 0] + B[j, 1])
                 set_variable(M, roles, owner, j, mid, mid)
     a, b = lo[var], hi[var]
-    if ints[o + 10] >= 0:
+    # not where the working mode is checked (a workspace whose labels depend on
+    # the mode): there the leg signs fail near the other assembly mode's serial
+    # singularities, and the trivariate pieces, which split where they fail,
+    # gave the five-bar's workspace the joins its aspects need (measured: with
+    # this test its mode (+,+) kept more proved leaves but two regions apart)
+    if ints[o + 10] >= 0 and not check_modes:
         return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_modes,
                              budget, fw)
     W[:, :] = V

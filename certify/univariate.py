@@ -124,7 +124,7 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
     ``leftover`` that neither test decides is written to ``left`` (for
     another proof, by the caller): it extends the last row when it touches
     it (the pieces are taken from left to right), else takes the next row
-    while rows remain. Where ``roots`` has rows, each piece on which ``P'``
+    (the proof fails when no row remains). Where ``roots`` has rows, each piece on which ``P'``
     excludes 0 and ``P`` does not (one simple root may lie there) is written
     to it, for a caller that must prove more of the root (the sign of det A).
     ``stack`` (at least ``(64 + pieces, 2)``) is scratch.
@@ -167,10 +167,12 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
             if k > 0 and left[k - 1, 1] == p0:
                 left[k - 1, 1] = p1
                 continue
-            if k < left.shape[0]:
-                left[k, 0], left[k, 1] = p0, p1
-                k += 1
-                continue
+            if k == left.shape[0]:
+                # no row left: finer pieces would only spend the budget
+                return -used, k, r
+            left[k, 0], left[k, 1] = p0, p1
+            k += 1
+            continue
         if p1 - p0 < min_width or top + 2 > stack.shape[0]:
             return -used, k, r
         mid = 0.5 * (p0 + p1)
