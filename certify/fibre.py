@@ -805,11 +805,13 @@ def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budg
 
 #: pieces of each chart (or of a length's domain) that tan_half_test starts from
 TAN_HALF_PIECES = 8
-#: its budget of pieces per box (each costs a few Horner steps of the degree)
-TAN_HALF_BUDGET = 4000
+#: its pieces per piece of the caller's budget: a piece costs a few Horner
+#: steps of the degree, a fraction of a trivariate piece, and the budget
+#: decides how much a box that truly straddles a boundary costs before it fails
+TAN_HALF_SCALE = 1
 #: pieces of t narrower than this and still undecided are handed to the
 #: trivariate test near a zero of D (tan_half_test), at most this many
-TAN_HALF_LEFTOVER = 2.0 ** -12
+TAN_HALF_LEFTOVER = 2.0 ** -9
 TAN_HALF_LEFTOVERS = 4
 #: pieces that may hold a root, kept to prove det A there (indefinite reductions)
 TAN_HALF_ROOTS = 32
@@ -905,7 +907,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
                     uv.reverse(C[0, 3 + 2 * j], n, C[1, 3 + 2 * j])
                 uv.prepare(C[1], n, q)
             u, k, nr = uv.no_double_root(C[chart], n, q, dq, -1.0, 1.0, TAN_HALF_PIECES,
-                                         TAN_HALF_BUDGET - used, minw, TAN_HALF_LEFTOVER,
+                                         TAN_HALF_SCALE * budget - used, minw, TAN_HALF_LEFTOVER,
                                          stack, left[nleft:], roots[nroot:])
             if u < 0:
                 return False
@@ -921,7 +923,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
         used, nleft, nroot = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES,
-                                               TAN_HALF_BUDGET, minw * (b - a),
+                                               TAN_HALF_SCALE * budget, minw * (b - a),
                                                TAN_HALF_LEFTOVER * (b - a), stack, left, roots)
         if used < 0:
             return False
