@@ -599,14 +599,8 @@ def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred
     da = _ev(bk, ints[H_DETA], W, plo, phi)
     if not (da[0] > 0.0 or da[1] < 0.0):
         return 0
-    if check_modes:
-        base = H_RED + ints[H_NRED] * R_STRIDE
-        for i in range(ints[H_NLEG]):
-            lo_ = base + i * L_STRIDE
-            if ints[lo_ + 6] == 2:
-                s = _ev(bk, ints[lo_ + 5], W, plo, phi)
-                if not (s[0] > 0.0 or s[1] < 0.0):
-                    return 0
+    if check_modes and not _legs_proved(bk, ints, W, plo, phi):
+        return 0
     return 1
 
 
