@@ -605,8 +605,10 @@ def run_atlas(spec: AtlasSpec, path, *, client=None, scheduler: str | None = Non
                 if not vs:
                     break
                 ac.add(submit(vs))
-            bar = tqdm(total=spec.size, initial=resumed, unit="design",
-                       file=sys.stderr, disable=quiet, smoothing=0.1)
+            # no bar into a pipe or a file (`udom atlas ... 2>&1 | tail`): a
+            # terminal only, as the maps' bars (octree.subdivision.progress)
+            bar = tqdm(total=spec.size, initial=resumed, unit="design", file=sys.stderr,
+                       disable=quiet or not sys.stderr.isatty(), smoothing=0.1)
             try:
                 for fut in ac:
                     vs = pending.pop(fut.key)

@@ -4,6 +4,7 @@ cusp searches called directly, resume, a worker killed mid-run, a failing design
 Tiny grids at small depths; the clusters are local (2 single-threaded workers).
 """
 import functools
+import io
 import json
 import os
 import signal
@@ -266,3 +267,19 @@ def test_a_killed_worker_loses_no_design(tmp_path):
     assert out["designs"] == len(rows) == 4
     assert sorted(r["a"] for r in rows) == [float(v) for v in spec.axes[0].values()]
     assert all(r["status"] == "ok" for r in rows), [r["message"] for r in rows]
+
+
+def test_no_progress_bar_into_a_pipe(client, tmp_path, monkeypatch, capsys):
+    """With stderr not a terminal (``udom atlas ... 2>&1 | tail``) the run draws no
+    bar, even when not quiet; on a terminal it does."""
+    spec = _spec("rpr2prr", "a=1/2:1:2", depth=3)
+    run_atlas(spec, tmp_path / "p.parquet", client=client, quiet=False)
+    assert "design" not in capsys.readouterr().err
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    err = Tty()
+    monkeypatch.setattr(sys, "stderr", err)
+    run_atlas(spec, tmp_path / "q.parquet", client=client, quiet=False)
+    assert "design" in err.getvalue()
