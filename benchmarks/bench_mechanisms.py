@@ -14,7 +14,7 @@ Medians of 5 runs after a warm-up (JIT compiled), in one process:
 * the five-bar's spaces.
 
 Writes ``benchmarks/results/mechanisms.md``. ``--quick``: depth 7 (the 3-RPR at
-5 and 6), 2 runs, no cold start.
+5), 2 runs, no 3-PRR and no cold start.
 """
 import argparse
 import os
@@ -81,22 +81,23 @@ def main(argv=None):
     tg, _ = median_time(lambda: joint_grid(r3, "rho1=17", n), max(1, runs // 2))
     rows.append((f"3rpr joint rho1=17: NumPy grid {n}^2 of real-root counts (baseline)",
                  n * n, tg, 1.0))
-    for d3 in ((5, 6) if a.quick else (depth, depth + 2)):
+    for d3 in ((5,) if a.quick else (depth, depth + 2)):
         t, m = median_time(lambda: r3.build_map("joint", "rho1=17", depth=d3),
                            1 if d3 > depth else max(1, runs // 2),
                            warm=lambda: r3.build_map("joint", "rho1=17", depth=5))
         bnd = float(m.measures()[m.boundary].sum())
         rows.append((f"3rpr joint rho1=17, depth {d3} (boundary {bnd:.1f} of 3025)",
                      m.n_leaves, t, t / tg))
-    data = Path(__file__).parent.parent / "tests" / "data" / "3prr_long.toml"
-    pl = pipeline(load(str(data)))
-    d4 = depth - 2
-    t, m = median_time(lambda: pl.build_map("joint", "rho1=17", depth=d4), 1,
-                       warm=lambda: pl.build_map("joint", "rho1=17", depth=4))
-    bnd = float(m.measures()[m.boundary].sum())
-    rows.append((f"3prr-long joint rho1=17, depth {d4} (boundary {bnd:.1f} of 2025)",
-                 m.n_leaves, t, None))
     if not a.quick:
+        # (not in a smoke run: a new mechanism compiles its own row kernels)
+        data = Path(__file__).parent.parent / "tests" / "data" / "3prr_long.toml"
+        pl = pipeline(load(str(data)))
+        d4 = depth - 2
+        t, m = median_time(lambda: pl.build_map("joint", "rho1=17", depth=d4), 1,
+                           warm=lambda: pl.build_map("joint", "rho1=17", depth=4))
+        bnd = float(m.measures()[m.boundary].sum())
+        rows.append((f"3prr-long joint rho1=17, depth {d4} (boundary {bnd:.1f} of 2025)",
+                     m.n_leaves, t, None))
         rows += cold_start(d4 - 2)
     fb = pipeline(load("fivebar"))
     for space in ("joint", "workspace"):
