@@ -175,7 +175,10 @@ def pack(d: Derivation, disc_factors=(), sc_factors=()) -> Kernels:
         pose_rows = {i for v in m.pose for n in var_names(m, v) for i in [names.index(n)]}
         joint_only = all(not any(e[i] for e in c.monoms() for i in pose_rows) for c in cos_)
         row[10] = -1
-        if joint_only and red.degree + 1 <= uv.MAX_COEFFS and (m.dof == 2 or red.var == "phi"):
+        # the charts take t = tan(phi/2) of an angle for 3 DOF, the variable
+        # itself for a length of a 2-DOF mechanism (as the point labels do)
+        kind_ok = m.variable(red.var).is_angle == (m.dof == 3)
+        if joint_only and kind_ok and red.degree + 1 <= uv.MAX_COEFFS:
             row[10] = len(polys)
             for k, c in enumerate(cos_):
                 for v in variables:
@@ -799,10 +802,6 @@ def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budg
 
 #: pieces of each chart (or of a length's domain) that tan_half_test starts from
 TAN_HALF_PIECES = 8
-#: its pieces per piece of the caller's budget: a piece costs a few Horner
-#: steps of the degree, a fraction of a trivariate piece, and the budget
-#: decides how much a box that truly straddles a boundary costs before it fails
-TAN_HALF_SCALE = 1
 #: pieces of t narrower than this and still undecided are handed to the
 #: trivariate test near a zero of D (tan_half_test), at most this many
 TAN_HALF_LEFTOVER = 2.0 ** -9
@@ -812,8 +811,7 @@ TAN_HALF_ROOTS = 32
 
 
 @jit
-def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_modes, budget,
-                  fw):
+def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw):
     """The fibre test in the reduced variable alone: no real double root of G.
 
     Reduction ``r``'s coefficients ``c_k`` (of ``t = tan(phi/2)``, or of the
@@ -833,12 +831,14 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
     their number is constant on it (the box is connected). These are the
     roots the point labels count (:func:`octree.generic._solutions`, the
     root at infinity included). For a definite reduction a simple root is a
-    solution with det A non-zero (:func:`_piece_ok`); otherwise, and with
-    ``check_modes``, each piece that may hold a root is turned into its range
-    of the variable, where the pose (``num / D``, D proved non-zero), det A
-    and the legs' signs (``check_modes``) must exclude 0, as in
+    solution with det A non-zero (:func:`_piece_ok`); otherwise each piece
+    that may hold a root is turned into its range of the variable, where the
+    pose (``num / D``, D proved non-zero) and det A must exclude 0, as in
     :func:`_piece_ok`; a piece where they do not is split by the trivariate
-    pieces (:func:`_pieces`) within ``budget``.
+    pieces (:func:`_pieces`). ``budget`` bounds the pieces of t (a box that
+    truly straddles a boundary fails after as many as the trivariate test
+    allowed) and, apart, the trivariate pieces of the hand-overs. The working mode is not checked
+    here: the caller (:func:`_fibre_one`) does not use this test where it is.
 
     Near a zero of the elimination's degeneracy factor D the reduced
     polynomial can have a double root that is no solution (the 3-RPR's
@@ -888,8 +888,8 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
     uv.prepare(C[0], n, q)
     minw = 2.0 ** -24
     # root pieces are needed where a simple root must also be shown to carry
-    # det A (and the leg signs) away from 0: an indefinite reduction, or modes
-    roots = fw[12] if (ints[o + 6] == 0 or check_modes) else fw[12][:0]
+    # det A away from 0: an indefinite reduction
+    roots = fw[12] if ints[o + 6] == 0 else fw[12][:0]
     nleft = 0
     nroot = 0
     used = 0
@@ -901,7 +901,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
                     uv.reverse(C[0, 3 + 2 * j], n, C[1, 3 + 2 * j])
                 uv.prepare(C[1], n, q)
             u, k, nr = uv.no_double_root(C[chart], n, q, dq, -1.0, 1.0, TAN_HALF_PIECES,
-                                         TAN_HALF_SCALE * budget - used, minw, TAN_HALF_LEFTOVER,
+                                         budget - used, minw, TAN_HALF_LEFTOVER,
                                          stack, left[nleft:], roots[nroot:])
             if u < 0:
                 return False
@@ -917,24 +917,22 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
         used, nleft, nroot = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES,
-                                               TAN_HALF_SCALE * budget, minw * (b - a),
+                                               budget, minw * (b - a),
                                                TAN_HALF_LEFTOVER * (b - a), stack, left, roots)
         if used < 0:
             return False
     W = fw[2]
-    centred = not math.isnan(B[0, 0])
     for e in range(nroot):
-        # the pose of the one root the piece may hold, and its det A (legs' signs);
+        # the pose of the one root the piece may hold, and its det A;
         # where they are not proved on the whole piece, the trivariate pieces
         # split it (:func:`_pieces`, which prove the same of each part)
         W[:, :] = V
         set_variable(W, roles, owner, var, roots[e, 0], roots[e, 1])
         if _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi) and \
                 _det_a_nonzero(bk, ints, roles, owner, var, roots[e, 0], roots[e, 1], V, B, W,
-                               plo, phi, fw[13], fw[14]) and \
-                (not check_modes or _legs_proved(bk, ints, W, plo, phi)):
+                               plo, phi, fw[13], fw[14]):
             continue
-        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
+        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
                     roots[e, 0], roots[e, 1], 2, hi[var] - lo[var], budget)
         if u < 0:
             return False
@@ -948,7 +946,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_mo
         if D[0] > 0.0 or D[1] < 0.0:
             return False
     for e in range(nleft):
-        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
+        u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
                     left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget)
         if u < 0:
             return False
@@ -996,8 +994,8 @@ def _det_a_nonzero(bk, ints, roles, owner, var, p0, p1, V, B, W, plo, phi, Bc, M
 def _chart_angles(rows, start, stop, chart):
     """Turn rows ``start:stop`` of chart pieces into angle ranges, rounded
     outwards: phi = 2 atan(t) in the first chart (|t| <= 1), 2 atan2(1, u)
-    (in [pi/2, 3 pi/2]) in the second (u = 1/t, |u| <= 1). Identity for a
-    length (a 2-DOF reduction has no chart)."""
+    (in [pi/2, 3 pi/2]) in the second (u = 1/t, |u| <= 1). A 3-DOF
+    mechanism's only: a 2-DOF reduction's pieces are of the length itself."""
     for e in range(start, stop):
         if chart == 0:
             p0, p1 = 2.0 * math.atan(rows[e, 0]), 2.0 * math.atan(rows[e, 1])
@@ -1040,8 +1038,7 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
     # gave the five-bar's workspace the joins its aspects need (measured: with
     # this test its mode (+,+) kept more proved leaves but two regions apart)
     if ints[o + 10] >= 0 and not check_modes:
-        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, check_modes,
-                             budget, fw)
+        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw)
     W[:, :] = V
     if ints[H_DOF] == 2:
         # a length: no root may reach the ends of its domain

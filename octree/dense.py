@@ -33,7 +33,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from certify.mechanism import cos_name, sin_name
+
+from .regions import label_regions
+
 #: a root is real when its imaginary part is at most this, relative to 1 + |root|
+#: (the tolerance of the map's point labels, so that the two count alike where
+#: roots are well separated; the root finders differ)
 REAL_TOL = 1e-7
 
 
@@ -97,7 +103,6 @@ def real_counts(pipe, Q: np.ndarray) -> np.ndarray:
     m = pipe.mechanism
     red = pipe.derivation.reductions[0]
     values = {}
-    from certify.mechanism import cos_name, sin_name
     for j, v in enumerate(m.joints):
         if v.is_angle:
             values[cos_name(v.name)] = np.cos(Q[:, j])
@@ -193,7 +198,6 @@ def compare(m, grid: Grid, field=lambda code: (int(code) >> 2) & 7):
     :mod:`certify.labels`' layout by default), and ``{region id: set of
     grid component ids}`` over the regions of :func:`octree.regions.label_regions`.
     """
-    from .regions import label_regions
     n = grid.counts.shape[0]
     g = int(round(np.log2(n)))
     region_of = label_regions(m).component

@@ -323,6 +323,10 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
         fb.set_variable(M, roles, owner, ndof + j, mid, mid)
     if not _modes_ok(bk, ints, V, plo, phi):
         bits = 0
+    # the fibre test alone: the discriminant factors (fb.disc_test), tried
+    # before the t-test on the 3-RPR's slice, saved 1.4 % of the level-7
+    # boxes at 8 % more time a box (measured there only); the certifier still
+    # tries them first
     if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B,
                         fw):
         bits |= J_DKP
