@@ -45,6 +45,7 @@ import numpy as np
 
 from . import intervals as ia
 from .jit import jit
+from .spaces import JOINT, WORKSPACE
 
 
 @jit
@@ -64,8 +65,6 @@ def _mean_value_sign(nat, mv, g1, g2, g3, d1, d2, d3, f1, f2, f3):
     return ia.sign(ia.intersect(nat, mv))
 
 
-#: the two spaces (``octree.labels`` and ``octree.spaces`` use these codes)
-WORKSPACE, JOINT = 0, 1
 #: the coordinates of each space, in the order of a box's bounds
 COORDS = {WORKSPACE: ("x", "y", "phi"), JOINT: ("rho1", "alpha2", "alpha3")}
 #: the angle coordinates (periodic, in ``[-pi, pi)``)

@@ -176,8 +176,8 @@ LOOP_LINES = 480
 #: the sampling's seed (the choice, hence the generated source, is deterministic)
 SEED = 20261213
 
-_PHI = ia._PHI
-_ETA = ia._ETA
+PHI = ia.PHI
+ETA = ia.ETA
 _HERE = os.path.abspath(__file__)
 _LOCK = threading.Lock()
 _MEMORY: dict = {}
@@ -190,8 +190,8 @@ with open(_HERE, "rb") as _fh:
 def _step(builder, x):
     # RN(RN(phi |x|) + eta): certify.intervals._step, the same instructions
     fabs = builder.module.declare_intrinsic("llvm.fabs", [llvmir.DoubleType()])
-    m = builder.fmul(builder.call(fabs, [x]), llvmir.Constant(llvmir.DoubleType(), _PHI))
-    return builder.fadd(m, llvmir.Constant(llvmir.DoubleType(), _ETA))
+    m = builder.fmul(builder.call(fabs, [x]), llvmir.Constant(llvmir.DoubleType(), PHI))
+    return builder.fadd(m, llvmir.Constant(llvmir.DoubleType(), ETA))
 
 
 @intrinsic
@@ -754,8 +754,8 @@ def generate_source(bank, domain=None, rigorous=True, *, key=""):
         "from certify.codegen import _rdn, _rdnp, _rup",
         "from certify.jit import JIT_OPTIONS as _OPTIONS",
         "",
-        f"_PHI = {_hex(_PHI)}",
-        f"_ETA = {_hex(_ETA)}",
+        f"PHI = {_hex(PHI)}",
+        f"ETA = {_hex(ETA)}",
         f"_M = {_hex(M)}",
         f"NV = {nv}",
         f"NPOLY = {npoly}",
@@ -1084,7 +1084,7 @@ def runtime_key(bank, kind: str = "runtime") -> str:
     sign classes, the generator."""
     h = hashlib.sha256()
     for part in (kind, repr(bank.names), numba.__version__, sys.version,
-                 repr((_PHI, _ETA))):
+                 repr((PHI, ETA))):
         h.update(part.encode())
         h.update(b"\0")
     classes = np.array([sign_class(a, b) for a, b in zip(bank.clo, bank.chi)], dtype=np.int8)
@@ -1308,7 +1308,7 @@ def bank_key(bank, domain=None, rigorous=True) -> str:
     domain = tuple(domain) if domain is not None else default_domain(bank.names)
     h = hashlib.sha256()
     for part in (repr(bank.names), repr(domain), repr(bool(rigorous)), numba.__version__,
-                 sys.version, repr((_PHI, _ETA, SAMPLES, TIE, MAX_RATIO, SEED, LOOP_ARRAYS, LOOP_LINES))):
+                 sys.version, repr((PHI, ETA, SAMPLES, TIE, MAX_RATIO, SEED, LOOP_ARRAYS, LOOP_LINES))):
         h.update(part.encode())
         h.update(b"\0")
     for arr, dt in ((bank.exps, np.int64), (bank.clo, np.float64), (bank.chi, np.float64),

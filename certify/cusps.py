@@ -88,6 +88,10 @@ def _prune(boxes, ylo, yhi, k, keep):
         keep[i] = ia.sign(g1) == 0 and ia.sign(g2) == 0
 
 
+#: the kernel every cusp search calls (for the CLI's notice)
+CUSP_KERNELS = (_prune,)
+
+
 @dataclass
 class Cusp:
     """One certified cusp: enclosures (lo, hi) of its coordinates, joint and pose."""

@@ -251,7 +251,7 @@ def set_variable(V, roles, owner, var, lo, hi):
 
 
 @jit
-def _row(roles, owner, var, role):
+def role_row(roles, owner, var, role):
     for i in range(roles.shape[0]):
         if owner[i] == var and roles[i] == role:
             return i
@@ -346,7 +346,7 @@ def _mid_tables_impl(bk, plo, phi, nv):
 @jit
 def power_tables(nv, dmax):
     """Scratch ``(plo, phi)`` of the enclosures over ``nv`` variables of a bank
-    of degree ``dmax`` (:func:`_ev`): power tables of a box in rows ``:nv`` (or
+    of degree ``dmax`` (:func:`bank_value`): power tables of a box in rows ``:nv`` (or
     the compiled row kernel's result in row 0), and in rows ``nv:`` the
     midpoint's of :func:`centred_form`, which would otherwise allocate them per
     call for an interpreted bank."""
@@ -356,14 +356,14 @@ def power_tables(nv, dmax):
 # inlined (Numba IR), as are the overloads above: a call passing the bank tuple
 # cost 40-160 ns, more than the row kernel's 30-60 ns (measured)
 @numba.njit(inline="always", **JIT_OPTIONS)
-def _ev(bk, k, V, plo, phi):
+def bank_value(bk, k, V, plo, phi):
     """Enclosure of polynomial ``k`` of ``bk`` over ``V`` (:func:`bank_args`)."""
     _prepare(bk, V, plo, phi)
     return _value(bk, k, V, plo, phi)
 
 
 @jit
-def _leg_solve(bk, ints, o, V, plo, phi, beta):
+def leg_solve(bk, ints, o, V, plo, phi, beta):
     """Enclose one leg's IK solution over ``V``: (status, q, cos q, sin q).
 
     status: 1 the leg closes on the whole box, 0 undecided, -1 nowhere.
@@ -373,9 +373,9 @@ def _leg_solve(bk, ints, o, V, plo, phi, beta):
     ``N = P^2 + Q^2``, ``w = sqrt(N - R^2)``; there ``dF/dq = -P sin q + Q cos q``
     has the sign of beta (:class:`certify.derive.Leg` names the branches so).
     """
-    a = _ev(bk, ints[o + 2], V, plo, phi)
-    b = _ev(bk, ints[o + 3], V, plo, phi)
-    c = _ev(bk, ints[o + 4], V, plo, phi)
+    a = bank_value(bk, ints[o + 2], V, plo, phi)
+    b = bank_value(bk, ints[o + 3], V, plo, phi)
+    c = bank_value(bk, ints[o + 4], V, plo, phi)
     status = 1
     nothing = (math.nan, math.nan)
     if ints[o] == 0:
@@ -446,7 +446,7 @@ def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q, M):
         o = base + i * L_STRIDE
         var = ints[o + 1]
         beta = float(branches[i])
-        st, q, cq, sq = _leg_solve(bk, ints, o, V, plo, phi, beta)
+        st, q, cq, sq = leg_solve(bk, ints, o, V, plo, phi, beta)
         if st == -1:
             return -1
         if st == 0:
@@ -459,33 +459,33 @@ def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q, M):
             if not (q[0] >= lo[var] and q[1] <= hi[var]):
                 verdict = 0
             Q[var - dof, 0], Q[var - dof, 1] = q[0], q[1]
-            r = _row(roles, owner, var, ROLE_LENGTH)
+            r = role_row(roles, owner, var, ROLE_LENGTH)
             V[r, 0], V[r, 1] = q[0], q[1]
         else:
             if math.isnan(cq[0]) or math.isnan(sq[0]):
                 return 0
             Q[var - dof, 0], Q[var - dof, 1] = -math.inf, math.inf
-            V[_row(roles, owner, var, ROLE_COS), 0] = cq[0]
-            V[_row(roles, owner, var, ROLE_COS), 1] = cq[1]
-            V[_row(roles, owner, var, ROLE_SIN), 0] = sq[0]
-            V[_row(roles, owner, var, ROLE_SIN), 1] = sq[1]
+            V[role_row(roles, owner, var, ROLE_COS), 0] = cq[0]
+            V[role_row(roles, owner, var, ROLE_COS), 1] = cq[1]
+            V[role_row(roles, owner, var, ROLE_SIN), 0] = sq[0]
+            V[role_row(roles, owner, var, ROLE_SIN), 1] = sq[1]
     if verdict != 1:
         return verdict
     # mean-value refinement, leg by leg (the legs are decoupled)
     for i in range(ints[H_NLEG]):
         o = base + i * L_STRIDE
         var = ints[o + 1]
-        rc = _row(roles, owner, var, ROLE_COS)
-        rs = _row(roles, owner, var, ROLE_SIN)
-        rq = _row(roles, owner, var, ROLE_LENGTH)
+        rc = role_row(roles, owner, var, ROLE_COS)
+        rs = role_row(roles, owner, var, ROLE_SIN)
+        rq = role_row(roles, owner, var, ROLE_LENGTH)
         if ints[o] == 0:
             acc = (V[rq, 0], V[rq, 1])
         else:
             # the closed form's angle, when its cos and sin are narrow enough
             acc = _angle_of((V[rc, 0], V[rc, 1]), (V[rs, 0], V[rs, 1])) \
                 if (V[rc, 1] - V[rc, 0]) + (V[rs, 1] - V[rs, 0]) < 0.25 else (-math.inf, math.inf)
-        st, qm, cm, sm = _leg_solve(bk, ints, o, M, plo, phi, float(branches[i]))
-        dq = _ev(bk, ints[o + 5], V, plo, phi)
+        st, qm, cm, sm = leg_solve(bk, ints, o, M, plo, phi, float(branches[i]))
+        dq = bank_value(bk, ints[o + 5], V, plo, phi)
         if st == 1 and (dq[0] > 0.0 or dq[1] < 0.0):
             mv = qm if ints[o] == 0 else _angle_of(cm, sm)
             for j in range(dof):
@@ -493,7 +493,7 @@ def ik_box(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, Q, M):
                 if lo_j == hi_j:
                     continue
                 mj = 0.5 * (lo_j + hi_j)
-                g = _ev(bk, ints[o + 8] + j, V, plo, phi)
+                g = bank_value(bk, ints[o + 8] + j, V, plo, phi)
                 mv = ia.add(mv, ia.mul(ia.neg(ia.div(g, dq)), ia.sub((lo_j, hi_j), (mj, mj))))
             if ints[o] == 0:
                 acc = ia.intersect(acc, mv)
@@ -548,14 +548,14 @@ def centred_form(bk, k, grad, V, M, B, plo, phi):
 def _pose_from_piece(bk, ints, roles, owner, r, V, plo, phi):
     """Enclose the eliminated pose variables on a piece: ``num / D``. False if D may vanish."""
     o = H_RED + r * R_STRIDE
-    D = _ev(bk, ints[o + 3], V, plo, phi)
+    D = bank_value(bk, ints[o + 3], V, plo, phi)
     if not (D[0] > 0.0 or D[1] < 0.0):
         return False
     for j in range(2):
         k = ints[o + 4 + j]
         if k >= 0:
-            q = ia.div(_ev(bk, k, V, plo, phi), D)
-            row = _row(roles, owner, j, ROLE_LENGTH)
+            q = ia.div(bank_value(bk, k, V, plo, phi), D)
+            row = role_row(roles, owner, j, ROLE_LENGTH)
             V[row, 0], V[row, 1] = q[0], q[1]
     return True
 
@@ -577,13 +577,13 @@ def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred
     gstart = ints[o + 8] + ints[o + 9] + 1
     nvar = B.shape[0]
     g = centred_form(bk, ints[o + 1], gstart, V, M, B, plo, phi) if centred else \
-        _ev(bk, ints[o + 1], V, plo, phi)
+        bank_value(bk, ints[o + 1], V, plo, phi)
     if g[0] > 0.0 or g[1] < 0.0:
         return 1
     dg = centred_form(bk, ints[o + 2], gstart + nvar, V, M, B, plo, phi) if centred else \
-        _ev(bk, ints[o + 2], V, plo, phi)
+        bank_value(bk, ints[o + 2], V, plo, phi)
     if not (dg[0] > 0.0 or dg[1] < 0.0):
-        D = _ev(bk, ints[o + 3], V, plo, phi)
+        D = bank_value(bk, ints[o + 3], V, plo, phi)
         if ints[H_DOF] == 3 and not (D[0] > 0.0 or D[1] < 0.0) and not check_modes:
             # near a zero of D, G may have a double root that is no solution (the
             # square factor of the 3-RPR's discriminant): ask the equations
@@ -599,7 +599,7 @@ def _piece_ok(bk, ints, roles, owner, r, V, plo, phi, check_modes, M, B, centred
     W[:, :] = V
     if not _pose_from_piece(bk, ints, roles, owner, r, W, plo, phi):
         return 0
-    da = _ev(bk, ints[H_DETA], W, plo, phi)
+    da = bank_value(bk, ints[H_DETA], W, plo, phi)
     if not (da[0] > 0.0 or da[1] < 0.0):
         return 0
     if check_modes and not _legs_proved(bk, ints, W, plo, phi):
@@ -658,7 +658,7 @@ def det_a_over_pose(bk, ints, roles, owner, lo, hi, branches, V, plo, phi, X, B,
             set_variable(M, roles, owner, j, mid, mid)
         da = centred_form(bk, ints[H_DETA], ints[H_DETA] + 1, V, M, B, plo, phi)
     else:
-        da = _ev(bk, ints[H_DETA], V, plo, phi)
+        da = bank_value(bk, ints[H_DETA], V, plo, phi)
     return reach, da, finite, M
 
 
@@ -711,8 +711,8 @@ def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi, W, stack):
     stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = lo[0], hi[0], lo[1], hi[1]
     n = 1
     used = 0
-    rx = _row(roles, owner, 0, ROLE_LENGTH)
-    ry = _row(roles, owner, 1, ROLE_LENGTH)
+    rx = role_row(roles, owner, 0, ROLE_LENGTH)
+    ry = role_row(roles, owner, 1, ROLE_LENGTH)
     wmin = (hi[0] - lo[0]) * 2.0 ** -20
     while n > 0:
         n -= 1
@@ -724,12 +724,12 @@ def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi, W, stack):
         W[ry, 0], W[ry, 1] = y0, y1
         done = False
         for i in range(ints[H_DOF]):
-            f = _ev(bk, ints[H_F] + i, W, plo, phi)
+            f = bank_value(bk, ints[H_F] + i, W, plo, phi)
             if f[0] > 0.0 or f[1] < 0.0:
                 done = True
                 break
         if not done:
-            da = _ev(bk, ints[H_DETA], W, plo, phi)
+            da = bank_value(bk, ints[H_DETA], W, plo, phi)
             done = da[0] > 0.0 or da[1] < 0.0
         if done:
             continue
@@ -791,7 +791,7 @@ def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budg
     for r in range(ints[H_NRED]):
         o = H_RED + r * R_STRIDE
         if ints[o + 7] == 1:
-            D = _ev(bk, ints[o + 3], V, plo, phi)
+            D = bank_value(bk, ints[o + 3], V, plo, phi)
             if not (D[0] > 0.0 or D[1] < 0.0):
                 continue
         if _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B,
@@ -913,7 +913,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
     else:
         a, b = lo[var], hi[var]
         for e in (a, b):
-            g = uv._centred(C[0], n, q, dq, (e, e), False)
+            g = uv.centred_poly(C[0], n, q, dq, (e, e), False)
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
         used, nleft, nroot = uv.no_double_root(C[0], n, q, dq, a, b, TAN_HALF_PIECES,
@@ -942,7 +942,7 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
     W[:, :] = V
     for e in range(nleft):
         set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
-        D = _ev(bk, ints[o + 3], W, plo, phi)
+        D = bank_value(bk, ints[o + 3], W, plo, phi)
         if D[0] > 0.0 or D[1] < 0.0:
             return False
     for e in range(nleft):
@@ -965,7 +965,7 @@ def _det_a_nonzero(bk, ints, roles, owner, var, p0, p1, V, B, W, plo, phi, Bc, M
     alone, left most of a long-railed 3-PRR's joint slice undecided (the
     pose's enclosure repeats the joints).
     """
-    nat = _ev(bk, ints[H_DETA], W, plo, phi)
+    nat = bank_value(bk, ints[H_DETA], W, plo, phi)
     if nat[0] > 0.0 or nat[1] < 0.0:
         return True
     if math.isnan(B[0, 0]):
@@ -976,7 +976,7 @@ def _det_a_nonzero(bk, ints, roles, owner, var, p0, p1, V, B, W, plo, phi, Bc, M
         if j == var:
             Bc[j, 0], Bc[j, 1] = p0, p1
         else:
-            rr = _row(roles, owner, j, ROLE_LENGTH)
+            rr = role_row(roles, owner, j, ROLE_LENGTH)
             if rr < 0:
                 return False
             Bc[j, 0], Bc[j, 1] = W[rr, 0], W[rr, 1]
@@ -1012,7 +1012,7 @@ def _legs_proved(bk, ints, W, plo, phi):
     for i in range(ints[H_NLEG]):
         lo_ = base + i * L_STRIDE
         if ints[lo_ + 6] == 2:
-            s = _ev(bk, ints[lo_ + 5], W, plo, phi)
+            s = bank_value(bk, ints[lo_ + 5], W, plo, phi)
             if not (s[0] > 0.0 or s[1] < 0.0):
                 return False
     return True
@@ -1044,7 +1044,7 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
         # a length: no root may reach the ends of its domain
         for e in (a, b):
             set_variable(W, roles, owner, var, e, e)
-            g = _ev(bk, ints[o + 1], W, plo, phi)
+            g = bank_value(bk, ints[o + 1], W, plo, phi)
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
     return _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,

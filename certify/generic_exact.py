@@ -44,6 +44,7 @@ import flint
 
 from .derive import derive
 from .exact import angle_point
+from .labels import mode_bit
 from .mechanism import cos_name, sin_name
 
 #: arb precisions tried in turn when a sign is not decided
@@ -270,7 +271,7 @@ class ExactMechanism:
             | (min(n - pos, FIELD_MAX) << 8)
         for k, s in enumerate(modes):
             if s > 0:
-                code |= 1 << (k if k < 2 else 11)
+                code |= 1 << mode_bit(k)
         return code, n, pos, n - pos, modes
 
     def joint_modes(self, q: dict):

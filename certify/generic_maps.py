@@ -77,8 +77,9 @@ from .boxes import JOINT, WORKSPACE
 from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
                      discriminant_factors)
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
-from .maps import leaf_box, refuted, thin_point
 from .jit import jit, pjit
+from .labels import J_DKP, J_MODE, W_DKP, W_FULL, W_REACH, W_SP, mode_bit
+from .leaves import leaf_box, refuted, thin_point
 
 #: sub-box levels below a leaf that its proofs may use (2D, 3D)
 SUB_LEVELS = {2: 3, 3: 2}
@@ -177,7 +178,7 @@ def _jt_modes(bk, ints, msign, V, plo, phi, modes):
     for i in range(ints[fb.H_NLEG]):
         o = base + i * fb.L_STRIDE
         if ints[o + 6] == 2:
-            s = fb._ev(bk, ints[o + 5], V, plo, phi)
+            s = fb.bank_value(bk, ints[o + 5], V, plo, phi)
             k = ints[o + 7]
             if s[0] > 0.0:
                 modes[k] = msign[i]
@@ -210,7 +211,7 @@ def _disc_changes(bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd
                 a = axes[d]
                 v = bhi[a] if (corner >> d) & 1 else blo[a]
                 fb.set_variable(W, roles, owner, ndof + a, v, v)
-            e = fb._ev(bk, row, W, plo, phi)
+            e = fb.bank_value(bk, row, W, plo, phi)
             if e[0] > 0.0:
                 pos = True
             elif e[1] < 0.0:
@@ -449,23 +450,23 @@ def _two_roots(bk, ints, roles, owner, eb, etab, branches, ndof, V, X, plo, phi,
     ok = True
     for i in range(nleg):
         o = base + i * fb.L_STRIDE
-        dq = fb._ev(bk, ints[o + 5], V, plo, phi)
-        st, q, cq, sq = fb._leg_solve(bk, ints, o, W, plo, phi, float(branches[i]))
+        dq = fb.bank_value(bk, ints[o + 5], V, plo, phi)
+        st, q, cq, sq = fb.leg_solve(bk, ints, o, W, plo, phi, float(branches[i]))
         if not (dq[0] > 0.0 or dq[1] < 0.0) or st != 1:
             ok = False
             break
         var = ints[o + 1]
         for j in range(ndof):
-            g = fb._ev(bk, ints[o + 8] + j, V, plo, phi)
+            g = fb.bank_value(bk, ints[o + 8] + j, V, plo, phi)
             e = ia.neg(ia.div(g, dq))
             G[var - ndof, j, 0], G[var - ndof, j, 1] = e[0], e[1]
         if ints[o] == 0:
-            r = fb._row(roles, owner, var, fb.ROLE_LENGTH)
+            r = fb.role_row(roles, owner, var, fb.ROLE_LENGTH)
             W[r, 0], W[r, 1] = q[0], q[1]
         else:
-            r = fb._row(roles, owner, var, fb.ROLE_COS)
+            r = fb.role_row(roles, owner, var, fb.ROLE_COS)
             W[r, 0], W[r, 1] = cq[0], cq[1]
-            r = fb._row(roles, owner, var, fb.ROLE_SIN)
+            r = fb.role_row(roles, owner, var, fb.ROLE_SIN)
             W[r, 0], W[r, 1] = sq[0], sq[1]
     if not ok:
         G[0, 0, 0] = math.nan
@@ -635,6 +636,10 @@ def _leaf_proofs(levels, coords, lo, hi, axes, flo, fhi, per, space, bk, ints, r
                 out[i, j] = res[j]
 
 
+#: the kernel every certificate of a mechanism's map calls (for the CLI's notice)
+PROOF_KERNELS = (_leaf_proofs,)
+
+
 @pjit
 def _sign_straddles(levels, coords, lo, hi, axes, flo, fhi, space, bk, ints, roles, owner,
                     dlo, dhi, branches, msign, ndof, eb, etab, out):
@@ -727,7 +732,7 @@ def _domain_cells(bk, ints, roles, owner, nvar, box, scale, budget):
             fb.set_variable(V, roles, owner, j, cell[j, 0], cell[j, 1])
         done = False
         for i in range(ints[fb.H_DOF]):
-            f = fb._ev(bk, ints[fb.H_F] + i, V, plo, phi)
+            f = fb.bank_value(bk, ints[fb.H_F] + i, V, plo, phi)
             if f[0] > 0.0 or f[1] < 0.0:
                 done = True
                 break
@@ -966,7 +971,6 @@ class MechanismProver:
         m = self.m
         if whole is None:
             if levels is None and coords is None:
-                from .labels import J_DKP, W_DKP
                 whole = (m.proven & (W_DKP if self.space == WORKSPACE else J_DKP)) > 0
             else:
                 whole = np.ones(len(levels), dtype=bool)
@@ -996,7 +1000,6 @@ class MechanismProver:
 
     def proven_bits(self, signs) -> np.ndarray:
         """The fast map's proven bits (:mod:`certify.labels`) from the proofs."""
-        from .labels import J_DKP, J_MODE, W_FULL, W_REACH, W_SP
         if self.space == WORKSPACE:
             out = np.where(signs[:, 0] != 0, W_REACH, 0)
             out = np.where(signs[:, 0] == -1, W_FULL, out)
@@ -1209,7 +1212,7 @@ class MechanismProver:
             return np.where(full, code, -2)
         code = (n << 2) | (a << 5) | (b << 8)
         for k in range(self._n_modes()):
-            code |= (s[:, 1 + k] > 0).astype(np.int64) << (k if k < 2 else 11)
+            code |= (s[:, 1 + k] > 0).astype(np.int64) << mode_bit(k)
         full = (count >= 0) & self._modes_proved(signs)
         return np.where(full, code, -2)
 
@@ -1235,7 +1238,7 @@ class MechanismProver:
                               | ((a >= 0) & (lab_a != np.minimum(a, 7))))))
         else:
             for k in range(self._n_modes()):
-                bit = np.where((c >> (k if k < 2 else 11)) & 1, 1, -1)
+                bit = np.where((c >> mode_bit(k)) & 1, 1, -1)
                 checks.append((f"mode sign {k} proved opposite",
                                (s[:, 1 + k] != 0) & (s[:, 1 + k] != bit)))
             checks.append(("DKP count proved different", (n >= 0) & (

@@ -9,8 +9,12 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InputError
+from .labels import decode
 
 PAPER = (3.0, 3.0, 1.0, 1.0)
+#: the paper's joint slice (Fig. 7, 8: alpha2 = asin(1/6), where its cusps are
+#: drawn): the default slice of ``udom cusps``, ``udom atlas`` and the report
+PAPER_JOINT_SLICE = "alpha2=asin(1/6)"
 NAMES = ("l2", "l3", "a", "b")
 
 
@@ -88,6 +92,12 @@ class Geometry:
 
     def as_dict(self) -> dict:
         return {n: getattr(self, n) for n in NAMES}
+
+    def decode(self, space: int, code: int) -> dict:
+        """The label fields of a code of this robot's maps
+        (:func:`certify.labels.decode`); a mechanism's maps decode with
+        :meth:`octree.design.Design.decode`, the same call."""
+        return decode(space, code)
 
     @property
     def enclosed(self) -> "Constants":

@@ -56,15 +56,15 @@ _TRIG_BIG = 2.0 ** 40
 
 # --- the rounding primitive ------------------------------------------------
 #: phi = u (1 + 2u) with u = 2**-53, and eta = 2**-1074, the smallest subnormal
-_PHI = 2.0 ** -53 + 2.0 ** -105
-_ETA = 5e-324
+PHI = 2.0 ** -53 + 2.0 ** -105
+ETA = 5e-324
 _BIG = 1.7976931348623157e308
 
 
 @jit
 def _step(x):
     # d = RN(RN(phi |x|) + eta) > ulp(x) / 2 for every finite x (module notes)
-    return abs(x) * _PHI + _ETA
+    return abs(x) * PHI + ETA
 
 
 @jit

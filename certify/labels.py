@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from .boxes import WORKSPACE
 from .jit import jit, pjit
+from .spaces import WORKSPACE
 
 # proven bits
 W_REACH, W_SP, W_DKP = 1, 2, 4
@@ -71,8 +71,26 @@ def expected_codes(space, signs, count):
     return np.where(full, code, -2)
 
 
-def decode(space: int, code) -> dict:
-    """The label fields of one code (``-1`` is a mixed / boundary leaf)."""
+@jit
+def mode_bit(k):
+    """The bit of leg ``k``'s mode sign in a joint code: bits 0 and 1 for the
+    first two legs (the RPR-2PRR's ``cos alpha2``, ``sin alpha3``), bit 11 for
+    a third (bits 2-10 hold the counts)."""
+    return k if k < 2 else 11
+
+
+def decode(space: int, code, n_modes: int = 2) -> dict:
+    """The label fields of one code (``-1`` is a mixed / boundary leaf).
+
+    ``n_modes``: the number of legs whose mode sign a joint code carries
+    (:func:`mode_bit`); 2 for the RPR-2PRR, a mechanism's own number
+    otherwise (0 when its working mode depends on the pose: ``mode = []``).
+
+    >>> decode(1, 1 | 2 << 2 | 1 << 5 | 1 << 8)
+    {'mode': [1, -1], 'dkp': 2, 'dkp_pos': 1, 'dkp_neg': 1}
+    >>> decode(1, 1 << 11 | 2 << 2 | 1 << 5 | 1 << 8, n_modes=3)["mode"]
+    [-1, -1, 1]
+    """
     code = int(code)
     if code < 0:
         return {"boundary": True}
@@ -81,7 +99,7 @@ def decode(space: int, code) -> dict:
             return {"reachable": False}
         return {"reachable": True, "sp_sign": 1 if code & 2 else -1,
                 "dkp": (code >> 2) & 7, "dkp_in_aspect": (code >> 5) & 7}
-    return {"mode": [1 if code & 1 else -1, 1 if code & 2 else -1],
+    return {"mode": [1 if (code >> mode_bit(k)) & 1 else -1 for k in range(n_modes)],
             "dkp": (code >> 2) & 7, "dkp_pos": (code >> 5) & 7, "dkp_neg": (code >> 8) & 7}
 
 

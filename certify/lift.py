@@ -70,6 +70,10 @@ def _newton(plo, phi, R, K, Y, a, c):
     return ia.sub((m, m), ia.div(fm, d)), sg
 
 
+#: the kernel every lift of a loop calls (for the CLI's notice)
+LIFT_KERNELS = (_newton,)
+
+
 def certify_lift(phis, ts, rc, ac, r, th0, sgn, Y, geom):
     """Prove a proposed lift (module notes). Returns a dict of the verdicts."""
     e = geom.enclosed

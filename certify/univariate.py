@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from . import intervals as ia
 from .jit import jit
@@ -86,7 +85,7 @@ def mean_value(c, dc, n, T):
 
 
 @jit
-def _centred(C, n, q, dq, T, deriv):
+def centred_poly(C, n, q, dq, T, deriv):
     """``P(T)`` (or ``P'(T)`` with ``deriv``) over the joint box: the centre's
     polynomial in mean-value form plus ``sum_j G_j(T) dq_j``."""
     if deriv:
@@ -151,10 +150,10 @@ def no_double_root(C, n, q, dq, a, b, pieces, budget, min_width, leftover, stack
         if used > budget:
             return -used, k, r
         T = (p0, p1)
-        g = _centred(C, n, q, dq, T, False)
+        g = centred_poly(C, n, q, dq, T, False)
         if g[0] > 0.0 or g[1] < 0.0:
             continue
-        dg = _centred(C, n, q, dq, T, True)
+        dg = centred_poly(C, n, q, dq, T, True)
         if dg[0] > 0.0 or dg[1] < 0.0:
             if roots.shape[0] > 0:
                 if r == roots.shape[0]:

@@ -61,7 +61,7 @@ from itertools import islice, product
 from pathlib import Path
 
 from certify.errors import InputError
-from certify.mechanism import DEFAULT, Mechanism, exact_number, load, parse_params
+from certify.mechanism import DEFAULT, Mechanism, exact_number, load
 
 #: file format version, in each file's schema metadata
 FORMAT = 1
@@ -156,7 +156,7 @@ def _paper_equations() -> tuple:
     return load(DEFAULT).equations
 
 
-def _is_paper_robot(mech: Mechanism) -> bool:
+def is_paper_robot(mech: Mechanism) -> bool:
     """The RPR-2PRR (whatever its parameters): its cusps have a dedicated search."""
     return mech.name == DEFAULT and mech.equations == _paper_equations()
 
@@ -302,7 +302,7 @@ def _cusps(spec: AtlasSpec, mech: Mechanism) -> dict:
     """The certified cusp search of the joint slice (the RPR-2PRR's own search
     for the RPR-2PRR, as ``udom cusps`` runs it; :mod:`certify.triple` otherwise)."""
     budget = {} if spec.max_boxes is None else {"max_boxes": spec.max_boxes}
-    if _is_paper_robot(mech):
+    if is_paper_robot(mech):
         from certify.cusps import find_cusps
         from certify.geometry import Geometry
         p = mech.param_values
@@ -318,9 +318,10 @@ def _cusps(spec: AtlasSpec, mech: Mechanism) -> dict:
 def _dkp_map(spec: AtlasSpec, mech: Mechanism) -> dict:
     """Measure of the regions of each DKP count in the joint slice (fast map)."""
     from .generic import pipeline
+    from .regions import mechanism_summary
     pipe = pipeline(mech)
     m = pipe.build_map("joint", spec.slice, depth=spec.depth, quiet=True)
-    s = pipe.summary(m)
+    s = mechanism_summary(m)
     by = {}
     for r in s["regions"]:
         n = int(r["label"]["dkp"])
@@ -812,119 +813,3 @@ def plot_atlas(atlas, out, *, column: str = "cusps", mark: dict | None = None,
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     plt.close(fig)
-
-
-# --- the command ---------------------------------------------------------------
-def _positive(what):
-    def conv(text):
-        try:
-            v = int(text)
-        except ValueError:
-            raise InputError(f"{what} {text!r} is not a whole number")
-        if v < 1:
-            raise InputError(f"{what} must be >= 1, not {v}")
-        return v
-    return conv
-
-
-def add_parser(sub) -> None:
-    """Register ``udom atlas`` on the CLI's subparsers."""
-    at = sub.add_parser("atlas", help="a grid of geometries, each analysed (on Dask); "
-                        "results to Parquet")
-    at.add_argument("--mechanism", default=None,
-                    help="built-in name (rpr2prr, the default; 3rpr; fivebar) or .toml file")
-    at.add_argument("--vary", required=True,
-                    help="one or two parameters NAME=START:STOP:COUNT,..., e.g. "
-                         "a=0.25:2:40,b=0.25:2:40")
-    at.add_argument("--param", default=None,
-                    help="the other parameters, fixed: NAME=VALUE,... (default: the "
-                         "mechanism's)")
-    at.add_argument("--slice", default=None,
-                    help="joint slice of the cusp search and the DKP map (RPR-2PRR: "
-                         "alpha2=VALUE, default alpha2=asin(1/6); 3-RPR: e.g. rho1=17; "
-                         "none for a 2-DOF mechanism)")
-    at.add_argument("--workspace-slice", default=None,
-                    help="also W-aspects, basic regions and uniqueness domains of this "
-                         "workspace slice (e.g. y=0.5; 'all' for a 2-DOF workspace)")
-    at.add_argument("--depth", default=str(DEFAULT_DEPTH),
-                    help=f"depth of the maps (default {DEFAULT_DEPTH})")
-    at.add_argument("--max-boxes", default=None,
-                    help="box budget of each cusp search (default: the search's own)")
-    at.add_argument("-o", "--output", required=True, help="the atlas, FILE.parquet")
-    at.add_argument("--scheduler", default=None,
-                    help="address of a running Dask scheduler (default: a local cluster)")
-    at.add_argument("--workers", default=None,
-                    help="local cluster: worker processes (default: the cores)")
-    at.add_argument("--batch", default="1",
-                    help="designs per Dask task (default 1; more for a cluster of "
-                         "thousands of cores: the scheduler costs a few ms per task)")
-    at.add_argument("--overwrite", action="store_true",
-                    help="start again (default: resume, keeping finished designs)")
-    at.add_argument("--plot", default=None, help="draw the atlas to FILE.png (or .pdf, .svg)")
-    at.add_argument("--json", action="store_true", help="one JSON summary on stdout")
-    at.add_argument("--quiet", action="store_true", help="no progress bar")
-    # the CLI checks both paths before the command runs (cli.check_output): -o a
-    # .parquet in a writable folder, --plot a picture format matplotlib writes
-    from .cli import PLOT_FILE
-    at.set_defaults(func=cmd_atlas, outputs={"output": ".parquet", "plot": PLOT_FILE})
-
-
-def spec_from_args(args) -> AtlasSpec:
-    """Check every input of ``udom atlas`` and build its :class:`AtlasSpec`
-    (before any cluster starts: bad input costs nothing)."""
-    fixed = parse_params(args.param)
-    base = load(args.mechanism or DEFAULT).with_params(fixed)
-    axes = parse_vary(args.vary, base, fixed)
-    first = base.with_params({a.name: str(a.start) for a in axes})
-    depth = _positive("--depth")(args.depth) if args.depth is not None else DEFAULT_DEPTH
-    max_boxes = None if args.max_boxes is None else _positive("--max-boxes")(args.max_boxes)
-    from certify.triple import parse_slice
-    slice_text = args.slice
-    if slice_text is None and _is_paper_robot(base):
-        from .cli import PAPER_JOINT_SLICE
-        slice_text = PAPER_JOINT_SLICE
-    parse_slice(first, slice_text)
-    if _is_paper_robot(base) and slice_text.partition("=")[0].strip() != "alpha2":
-        raise InputError("the RPR-2PRR's cusps are searched in a joint slice "
-                         "alpha2=VALUE, e.g. --slice 'alpha2=asin(1/6)'")
-    ws = args.workspace_slice
-    if ws is not None:
-        from .generic import pipeline
-        if ws == "all" and first.dof != 2:
-            raise InputError("--workspace-slice all is for a 2-DOF mechanism; give "
-                             "NAME=VALUE, e.g. y=0.5")
-        pipeline(first).region("workspace", None if ws == "all" else ws)
-    return AtlasSpec(base, axes, slice_text, ws, depth, max_boxes)
-
-
-def cmd_atlas(args) -> int:
-    spec = spec_from_args(args)
-    out = Path(args.output)
-    workers = None if args.workers is None else _positive("--workers")(args.workers)
-    batch = _positive("--batch")(args.batch)
-    if workers is not None and args.scheduler:
-        raise InputError("--workers sizes the local cluster; a --scheduler's cluster "
-                         "has its own workers")
-    summary = run_atlas(spec, out, scheduler=args.scheduler, workers=workers,
-                        overwrite=args.overwrite, quiet=args.quiet, batch=batch)
-    if args.plot:
-        defaults = dict(load(args.mechanism or DEFAULT).params)
-        mark = {n: defaults[n] for n in spec.names}
-        if all(min(a.start, a.stop) <= mark[a.name] <= max(a.start, a.stop)
-               for a in spec.axes):
-            summary["mark"] = {n: float(v) for n, v in mark.items()}
-        else:
-            mark = None
-        plot_atlas(out, args.plot, mark=mark,
-                   mark_label=("paper's geometry" if _is_paper_robot(spec.mechanism)
-                               else "built-in geometry"))
-        summary["plot"] = args.plot
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        s = summary["by_status"]
-        print(f"{summary['file']}: {summary['designs']} designs ({summary['computed']} "
-              f"computed now, {summary['resumed']} already done) in "
-              f"{summary['seconds']:.1f} s on {summary['workers']} worker(s): "
-              f"{s['ok']} ok, {s['undecided']} undecided, {s['error']} error")
-    return 0

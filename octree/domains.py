@@ -69,7 +69,7 @@ RPR-2PRR is assumed for another mechanism:
   basic region is therefore a component of constant label, as for the
   RPR-2PRR; two components of an aspect minus S_C with one label would be one
   basic region only if they touch across an arc where the label does not
-  change (a tangency), as in :func:`octree.regions.sampled_label`.
+  change (a tangency), as in :func:`octree.maps.sampled_label`.
 * *The overlap relation* is read as above (the argument needs only the
   continuity just stated): per sample X, the DKP of ``g_i(X)`` is solved, the
   solution nearest X is X itself (a sample whose nearest solution is not X
@@ -106,11 +106,11 @@ from certify.angles import wrap_angle
 from certify.boxes import WORKSPACE
 from certify.labels import fields
 
-from .generic import MAX_ROOTS, Design, _fill, _ik_point, _value_of, dkp_points, pipeline
+from .generic import MAX_ROOTS, Design, fill_point, ik_point, value_of, dkp_points, pipeline
 from .labels import point_labels
-from .maps import Map
+from .maps import Map, locate, sampled_label
 from .model import MODES, det_a, dkp, ik
-from .regions import components, label_regions, locate, sampled_label, w_aspects
+from .regions import components, label_regions, w_aspects
 from .subdivision import build_map
 
 #: pieces of a basic region's joint image below this fraction of its measure
@@ -192,10 +192,10 @@ class MechanismKinematics:
         for i in range(X.shape[0]):
             v[:] = 0.0
             for j in range(self.dof):
-                _fill(v, roles, owner, j, X[i, j])
-            ok[i] = _ik_point(bk, ints, roles, owner, lo, hi, br, v)
+                fill_point(v, roles, owner, j, X[i, j])
+            ok[i] = ik_point(bk, ints, roles, owner, lo, hi, br, v)
             if ok[i]:
-                q[i] = [_value_of(v, roles, owner, self.dof + j) for j in range(self.dof)]
+                q[i] = [value_of(v, roles, owner, self.dof + j) for j in range(self.dof)]
         return q, ok
 
     def dkp(self, q):

@@ -22,8 +22,7 @@ import numpy as np
 from certify.errors import InputError
 from certify.labels import fields
 
-from .maps import Map
-from .regions import locate
+from .maps import Map, locate
 
 EXTRA = "viz"
 # status of a leaf in the .vtu file when the map carries no certificate

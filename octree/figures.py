@@ -32,7 +32,7 @@ from certify.paper import verify_paper
 from .domains import analyze_map
 from .loop import lift_loop
 from .model import ik
-from .plot import (CUSP, LINES, SCHEME, _meanings, aspect_meaning, colour, draw_boxes,
+from .plot import (CUSP, LINES, SCHEME, label_meanings, aspect_meaning, colour, draw_boxes,
                    draw_map, figure, halo, legend_under, line_handle, map_handles,
                    mark_modes, mark_serial_joint, patch, plot_loop, plot_trajectory, save,
                    slice_words)
@@ -447,7 +447,7 @@ def fig_certificate(depth=10, geom=None, refine_levels=2):
         m = build_map(space, sl, geom=geom, depth=depth)
         rm, cert, _ = refine(m, levels=refine_levels)
         lo, hi = rm.box_bounds()
-        mean = _meanings(rm)
+        mean = label_meanings(rm)
         st = np.asarray(cert.status)
         ok = st == CERTIFIED
         draw_boxes(ax, lo[ok], hi[ok], [mean[int(c)][0] for c in rm.label[ok]], alpha=0.45)
@@ -491,7 +491,7 @@ def _slices_3d(ax, m, axis, value, title):
     lo, hi = m.box_bounds()
     keep = (lo[:, axis] <= value) & (value < hi[:, axis])
     other = [d for d in range(3) if d != axis]
-    mean = _meanings(m)
+    mean = label_meanings(m)
     draw_boxes(ax, lo[keep][:, other], hi[keep][:, other],
                [mean[int(c)][0] for c in m.label[keep]])
     r = m.region

@@ -22,8 +22,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import math
-import time
-from dataclasses import dataclass
 
 import numpy as np
 from numba import prange
@@ -32,16 +30,17 @@ from certify import fibre as fb
 from certify.derive import characteristic_surfaces_trig, derive, discriminant_factors
 from certify.errors import InputError
 from certify.expressions import parse_value
+from certify.geometry import Geometry
 from certify.jit import jit, pjit
 from certify.mechanism import DEFAULT, Mechanism, load
 
-from certify.labels import J_DKP, J_FULL, J_MODE, W_FULL, W_REACH, W_SP, decode
+from certify.labels import J_DKP, J_FULL, J_MODE, W_FULL, W_REACH, W_SP, decode, mode_bit
 
-from .labels import _box, add_distinct, corner
+from .labels import box_at, add_distinct, corner
+from .design import Design, n_mode_bits
 from .maps import Map
-from .regions import components
 from .roots import poly_roots, roots_work
-from .spaces import JOINT, WORKSPACE, Region
+from .spaces import JOINT, WORKSPACE, Region, make_region
 from .subdivision import check_depth, subdivide
 
 MAX_ROOTS = 16
@@ -62,7 +61,7 @@ def _pval(bk, k, v):
 
 
 @jit
-def _fill(v, roles, owner, var, value):
+def fill_point(v, roles, owner, var, value):
     for i in range(roles.shape[0]):
         if owner[i] == var:
             if roles[i] == fb.ROLE_LENGTH:
@@ -89,7 +88,7 @@ def point_work(ints, nv):
 
 
 @jit
-def _value_of(v, roles, owner, var):
+def value_of(v, roles, owner, var):
     """The value of mechanism variable ``var`` in the ring values ``v`` (an
     angle from its cos and sin rows)."""
     c = 0.0
@@ -164,19 +163,19 @@ def _solutions(bk, ints, roles, owner, lo, hi, v, pw):
         val = values[k]
         if dof == 2 and not (lo[var] <= val <= hi[var]):
             continue
-        _fill(w, roles, owner, var, val)
+        fill_point(w, roles, owner, var, val)
         D = _pval(bk, ints[o + 3], w)
         if D == 0.0:
             continue
         for j in range(2):
             kk = ints[o + 4 + j]
             if kk >= 0:
-                _fill(w, roles, owner, j, _pval(bk, kk, w) / D)
+                fill_point(w, roles, owner, j, _pval(bk, kk, w) / D)
         if dof == 3 and not (lo[0] <= w[_row0(roles, owner, 0)] <= hi[0]
                              and lo[1] <= w[_row0(roles, owner, 1)] <= hi[1]):
             continue
         for j in range(dof):
-            poses[count, j] = val if j == var else _value_of(w, roles, owner, j)
+            poses[count, j] = val if j == var else value_of(w, roles, owner, j)
         da = _pval(bk, ints[fb.H_DETA], w)
         sign_out[count] = 1 if da > 0 else -1
         for i in range(nleg):
@@ -199,7 +198,7 @@ def _joint_code(bk, ints, roles, owner, lo, hi, msign, q, ndof, pw):
     v = pw[0]
     v[:] = 0.0
     for j in range(ndof):
-        _fill(v, roles, owner, ndof + j, q[j])
+        fill_point(v, roles, owner, ndof + j, q[j])
     n = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
     signs = pw[6]
     pos = 0
@@ -217,12 +216,12 @@ def _joint_code(bk, ints, roles, owner, lo, hi, msign, q, ndof, pw):
                 s = _pval(bk, ints[o + 5], v) * msign[i]
                 if s > 0:
                     k = ints[o + 7]
-                    code |= 1 << (k if k < 2 else 11)
+                    code |= 1 << mode_bit(k)
     return code
 
 
 @jit
-def _ik_point(bk, ints, roles, owner, lo, hi, branches, v):
+def ik_point(bk, ints, roles, owner, lo, hi, branches, v):
     """Joints of the working mode at the pose in ``v`` (filled in place); False if unreachable."""
     base = fb.H_RED + ints[fb.H_NRED] * fb.R_STRIDE
     for i in range(ints[fb.H_NLEG]):
@@ -263,8 +262,8 @@ def _ws_code(bk, ints, roles, owner, lo, hi, branches, X, ndof, pw):
     v = pw[0]
     v[:] = 0.0
     for j in range(ndof):
-        _fill(v, roles, owner, j, X[j])
-    if not _ik_point(bk, ints, roles, owner, lo, hi, branches, v):
+        fill_point(v, roles, owner, j, X[j])
+    if not ik_point(bk, ints, roles, owner, lo, hi, branches, v):
         return 0
     da = _pval(bk, ints[fb.H_DETA], v)
     sp = 1 if da > 0 else -1
@@ -341,7 +340,7 @@ def _modes_ok(bk, ints, V, plo, phi):
         for i in range(ints[fb.H_NLEG]):
             o = base + i * fb.L_STRIDE
             if ints[o + 6] == 2:
-                s = fb._ev(bk, ints[o + 5], V, plo, phi)
+                s = fb.bank_value(bk, ints[o + 5], V, plo, phi)
                 if not (s[0] > 0.0 or s[1] < 0.0):
                     return False
     return True
@@ -363,7 +362,7 @@ def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owne
         M = np.empty((nv, 2))
         fw = fb.fibre_work(V, B)
         for i in range(blk * 256, min(n, (blk + 1) * 256)):
-            _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
+            box_at(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             proven[i] = _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi,
                                   ndof, V, plo, phi, B, X, M, fw)
 
@@ -381,7 +380,7 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
         p = np.empty(3)
         pw = point_work(ints, roles.shape[0])
         for i in range(blk * 256, min(nb, (blk + 1) * 256)):
-            _box(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
+            box_at(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             out[i, :] = -1
             out[i, 0] = _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, c,
                                     ndof, pw)
@@ -392,6 +391,11 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
                 corner(c, blo, bhi, axes, k, p)
                 m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
                                                         branches, msign, p, ndof, pw))
+
+
+#: the kernels every fast map of a mechanism calls (the CLI says it compiles them
+#: when their cache is cold: :func:`octree.subdivision.announce_compile`)
+MAP_KERNELS = (_classify, _codes)
 
 
 @pjit
@@ -408,7 +412,7 @@ def dkp_points(Q, bk, ints, roles, owner, lo, hi, branches, ndof, count, poses, 
             v = pw[0]
             v[:] = 0.0
             for j in range(ndof):
-                _fill(v, roles, owner, ndof + j, Q[i, j])
+                fill_point(v, roles, owner, ndof + j, Q[i, j])
             k = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
             count[i] = k
             for s in range(k):
@@ -435,21 +439,6 @@ def _codes_at(P, space, bk, ints, roles, owner, lo, hi, branches, msign, ndof, o
 
 
 # --- the Python face -------------------------------------------------------------
-@dataclass(frozen=True)
-class Design:
-    """A mechanism with its geometry, as a map records it (``Map.geom``)."""
-
-    mechanism: Mechanism
-    mode: int = 0
-
-    def as_dict(self) -> dict:
-        return self.mechanism.geometry_dict()
-
-    @property
-    def name(self) -> str:
-        return self.mechanism.name
-
-
 class Pipeline:
     """A mechanism's derivation, kernels and working modes, ready to map."""
 
@@ -611,55 +600,11 @@ class Pipeline:
         """Label fields of a code (:func:`certify.labels.decode`'s layout); a
         joint label's ``mode`` has one sign per two-branch leg whose sign is a
         function of the joints (``[]`` when the mode depends on the pose)."""
-        d = decode(space, code)
-        if space == JOINT and "mode" in d:
-            n = self.n_mode_bits
-            d["mode"] = [1 if (int(code) >> (k if k < 2 else 11)) & 1 else -1
-                         for k in range(n)]
-        return d
+        return decode(space, code, self.n_mode_bits)
 
     @property
     def n_mode_bits(self) -> int:
-        d = self.derivation
-        return sum(len(l.branches) == 2 for l in d.legs) if d.joint_modes else 0
-
-    def summary(self, m: Map) -> dict:
-        """What ``udom map --json`` prints for a mechanism map."""
-        from .regions import label_regions, w_aspects
-        t0 = time.perf_counter()
-        sp = m.region.space
-        lr = label_regions(m)
-        d = self.derivation
-        out = {"mechanism": self.mechanism.name, "space": m.region.space_name,
-               "axes": list(m.region.axes), "slice": m.region.slice_text,
-               "geometry": self.mechanism.geometry_dict(), "depth": m.depth,
-               "min_depth": m.min_depth, "leaves": m.n_leaves,
-               "boundary_leaves": int(m.boundary.sum()),
-               "boundary_measure": float(m.measures()[m.boundary].sum()),
-               "seconds": m.seconds, "seconds_map": m.seconds,
-               "regions": [r.as_dict() for r in lr.regions],
-               "unresolved": lr.unresolved, "joins": lr.joins}
-        if sp == WORKSPACE:
-            out["mode"] = {"index": m.geom.mode,
-                           "signs": list(d.mode_names[m.geom.mode]),
-                           "same_in_every_mode": d.mode_independent}
-            wa = w_aspects(m)
-            out["w_aspects"] = [r.as_dict() for r in wa.regions]
-            out["w_aspects_unresolved"] = wa.unresolved
-            out["w_aspects_joins"] = wa.joins
-        else:
-            out["q_aspects"] = []
-            seen = np.where(m.seen >= 0, m.seen, 0).astype(np.int64)
-            for sign, shift in ((1, 5), (-1, 8)):
-                cnt = (seen >> shift) & 7
-                has = np.where(m.seen >= 0, cnt > 0, True).all(axis=1) & (m.seen[:, 0] >= 0)
-                mode = seen[:, 0] & 0b100000000011
-                key = np.where(((m.proven & J_MODE) > 0) & has, mode, -1)
-                comps = components(m, key, lambda k, s=sign: {
-                    "mode": self.decode(JOINT, int(k))["mode"], "sp_sign": s})[1]
-                out["q_aspects"] += [r.as_dict() for r in comps]
-        out["seconds_regions"] = time.perf_counter() - t0
-        return out
+        return n_mode_bits(self.derivation)
 
 
 #: pipelines kept per process (an atlas worker sees thousands of designs, each
@@ -695,8 +640,6 @@ def load_map(path) -> Map:
     def resolve(meta):
         out = _resolve(meta)
         if out is None:
-            from certify.geometry import Geometry  # noqa: the default resolver's types
-            from .spaces import make_region
             geom = Geometry(**meta["geometry"])
             return geom, make_region(meta["space"], meta["slice"], geom)
         return out

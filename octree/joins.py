@@ -45,6 +45,13 @@ import numpy as np
 from certify.adjacency import (component_keys, face_table, find_root, label_components,
                                sorted_leaf_keys)
 from certify.jit import jit
+from certify.labels import W_REACH, W_SP, field
+from certify.spaces import WORKSPACE
+
+from .design import Design
+from .generic import pipeline
+from .subdivision import MAX_DEPTH, children
+from .subdivision import box_test as paper_box_test
 
 #: levels of local refinement below a connector (a horn of S_C and S_P
 #: narrows quadratically towards its tip, so a piece cut off at the leaf size
@@ -112,10 +119,8 @@ class Joins(NamedTuple):
 def box_test(m):
     """``(classify, label, full)``: the fast map's box test of ``m``'s region
     (:func:`octree.subdivision.box_test`, :meth:`octree.generic.Pipeline.box_test`)."""
-    if getattr(m.geom, "mechanism", None) is not None:
-        from .generic import pipeline
+    if isinstance(m.geom, Design):
         return pipeline(m.geom.mechanism).box_test(m.region, m.geom.mode)
-    from .subdivision import box_test as paper_box_test
     return paper_box_test(m.region, m.geom)
 
 
@@ -398,11 +403,33 @@ def budget(m) -> int:
     return int(min(JOIN_BOXES, max(JOIN_BOXES_MIN, m.n_leaves // 2)))
 
 
+def region_key(label, proven, seen, sampled: bool) -> np.ndarray:
+    """The key of leaves for label regions: the proved label, -1 for a leaf
+    whose label is not proved; with ``sampled`` (:func:`count_sampled`), also
+    the label of a leaf whose reachability and det A sign are proved and
+    whose samples agree on the rest."""
+    key = np.asarray(label).astype(np.int64)
+    if not sampled:
+        return key
+    valid = seen >= 0
+    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
+    both = (np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)
+    return np.where(key >= 0, key, np.where(both & agree, seen[:, 0], -1)).astype(np.int64)
+
+
+def w_aspect_key(proven, centre) -> np.ndarray:
+    """The W-aspect key of leaves: 1 (det A > 0) or 0 (det A < 0) where
+    reachability and the sign of S_P are proved, else -1."""
+    c = np.asarray(centre)                 # the codes' own int16: no int64 copies
+    ok = ((np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)) & field(WORKSPACE, c,
+                                                                              "reachable")
+    return np.where(ok, (field(WORKSPACE, c, "sp_sign") > 0).astype(np.int64), -1)
+
+
 def label_keys(m, sampled: bool = False):
-    """``keys(boxes, level)``: the key of :func:`octree.regions.region_key` of
+    """``keys(boxes, level)``: the key of :func:`region_key` of
     boxes (the label code of each box the fast map's test proves uniform, -1
     for the others; with ``sampled``, see there)."""
-    from .regions import region_key
     classify, label, full = box_test(m)
     k_seen = 2 ** m.region.ndim + 1
 
@@ -415,8 +442,7 @@ def label_keys(m, sampled: bool = False):
 
 def w_aspect_keys(m):
     """``keys(boxes, level)``: the W-aspect key of each box
-    (:func:`octree.regions.w_aspect_key` of its proven bits and centre label)."""
-    from .regions import w_aspect_key
+    (:func:`w_aspect_key` of its proven bits and centre label)."""
     classify, label, full = box_test(m)
     k_seen = 2 ** m.region.ndim + 1
 
@@ -454,7 +480,6 @@ def prove_joins(m, key, comp, k, child_key, *, levels: int = JOIN_LEVELS,
     -------
     Joins
     """
-    from .subdivision import MAX_DEPTH, children
 
     r = m.region
     n = r.ndim

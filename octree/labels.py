@@ -48,24 +48,24 @@ from certify.jit import jit, pjit
 from certify.labels import jt_code, signs_bits, ws_code
 from certify.maps import block_scratch, box_signs_block, fibre_scratch
 
-from .model import (_jt_fields, _jt_fields_count, _points, _ws_fields, _ws_fields_count,
-                    _ws_fields_count_cs)
+from .model import (jt_fields, jt_fields_count, label_points, ws_fields, ws_fields_count,
+                    ws_fields_count_cs)
 
 
 @jit
 def _point_code(space, p, g):
     """Label code of a point, from DKP root counts (what the maps use)."""
     if space == WORKSPACE:
-        return ws_code(_ws_fields_count(p[0], p[1], p[2], g))
-    return jt_code(_jt_fields_count(p[0], p[1], p[2], g))
+        return ws_code(ws_fields_count(p[0], p[1], p[2], g))
+    return jt_code(jt_fields_count(p[0], p[1], p[2], g))
 
 
 @jit
 def _point_code_ref(space, p, g):
     """Label code of a point, every DKP root solved and its det A sign taken."""
     if space == WORKSPACE:
-        return ws_code(_ws_fields(p[0], p[1], p[2], g))
-    return jt_code(_jt_fields(p[0], p[1], p[2], g))
+        return ws_code(ws_fields(p[0], p[1], p[2], g))
+    return jt_code(jt_fields(p[0], p[1], p[2], g))
 
 
 def mode_index(s2, s3):
@@ -75,7 +75,7 @@ def mode_index(s2, s3):
 
 # --- boxes ---------------------------------------------------------------------
 @jit
-def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
+def box_at(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
     """Full 3D bounds and centre of box ``i`` at ``level``.
 
     Box bounds are ``lo + k * w`` with ``w = (hi - lo) / 2**level``; a face
@@ -95,7 +95,7 @@ def _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, centre):
 
 
 @pjit
-def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, froles, fowner,
+def classify_boxes(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, froles, fowner,
               fdlo, fdhi, fbudget, proven):
     """Uniformity bits of every box of one level (parallel over boxes).
 
@@ -116,7 +116,7 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, frol
         a = blk * BLOCK
         m = min(n, a + BLOCK) - a
         for r in range(m):
-            _box(coords, a + r, level, lo, hi, axes, fixed, blo, bhi, c)
+            box_at(coords, a + r, level, lo, hi, axes, fixed, blo, bhi, c)
             for j in range(3):
                 BL[j, r] = blo[j]
                 BH[j, r] = bhi[j]
@@ -125,6 +125,10 @@ def _classify(coords, level, lo, hi, axes, fixed, space, g, kb, fbk, fints, frol
                         fdhi, fbudget, fs, b1, b2, o)
         for r in range(m):
             proven[a + r] = signs_bits(space, o[r, 0], o[r, 1], o[r, 2])
+
+
+#: the kernel every fast map of the RPR-2PRR calls (for the CLI's notice)
+MAP_KERNELS = (classify_boxes,)
 
 
 @jit
@@ -137,11 +141,11 @@ def _code_at(space, p, g, memo):
         return _point_code(space, p, g)
     if p[2] != memo[0]:
         memo[0], memo[1], memo[2] = p[2], math.cos(p[2]), math.sin(p[2])
-    return ws_code(_ws_fields_count_cs(p[0], p[1], memo[1], memo[2], g))
+    return ws_code(ws_fields_count_cs(p[0], p[1], memo[1], memo[2], g))
 
 
 @pjit
-def _leaf_codes(coords, level, lo, hi, axes, fixed, space, g, uniform, seen):
+def leaf_codes(coords, level, lo, hi, axes, fixed, space, g, uniform, seen):
     """Labels seen in each leaf box: ``seen[i, 0]`` the label of its centre;
     for a box that is not uniform, the distinct labels of its centre and its
     2^n corners, -1 padded (parallel over blocks of boxes, scratch per block).
@@ -159,7 +163,7 @@ def _leaf_codes(coords, level, lo, hi, axes, fixed, space, g, uniform, seen):
         p = np.empty(3)
         memo = np.full(3, np.nan)
         for i in range(blk * BLOCK, min(nb, (blk + 1) * BLOCK)):
-            _box(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
+            box_at(coords, i, level, lo, hi, axes, fixed, blo, bhi, c)
             seen[i, :] = -1
             seen[i, 0] = _code_at(space, c, g, memo)
             if uniform[i]:
@@ -211,7 +215,7 @@ def point_labels(space, P, /, *, geom=None, reference=False) -> np.ndarray:
     taken as half the root count (the theorem the maps rely on).
     """
     sp = {"workspace": WORKSPACE, "joint": JOINT}.get(space, space)
-    P = _points(P, "P")
+    P = label_points(P, "P")
     out = np.empty(P.shape[0], dtype=np.int16)
     _codes_batch(sp, P, (geom or Geometry()).as_array(), bool(reference), out)
     return out

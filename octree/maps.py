@@ -8,10 +8,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from certify.adjacency import morton_keys
 from certify.errors import InputError
 from certify.files import replaced
 from certify.geometry import Geometry
-from certify.labels import decode
 
 from .spaces import Region, make_region
 
@@ -134,7 +134,7 @@ class Map:
             The decoded label (:func:`certify.labels.decode`, or the
             mechanism's decoding for a map of another mechanism) of the leaf,
             read as the region listing reads it
-            (:func:`octree.regions.sampled_label`): a boundary leaf whose
+            (:func:`sampled_label`): a boundary leaf whose
             samples agree takes their label, one with mixed samples gives
             ``{"boundary": True}``.
 
@@ -151,8 +151,6 @@ class Map:
         >>> m.label_at((4.0, 1.0))["mode"]
         [1, 1]
         """
-        from .regions import locate, sampled_label   # regions imports this module
-
         r = self.region
         v = np.asarray(point, dtype=np.float64).ravel()
         full = r.fixed.shape[0]
@@ -176,11 +174,7 @@ class Map:
             dom = ", ".join(f"{a} in [{lo:g}, {hi:g}]" for a, lo, hi in zip(r.axes, r.lo, r.hi))
             raise InputError(f"the point {tuple(P[r.axis_index].tolist())} lies outside "
                              f"the map's domain ({dom})")
-        code = int(sampled_label(self)[leaf])
-        if self.extra.get("mechanism", "rpr2prr") != "rpr2prr":
-            from .generic import pipeline
-            return pipeline(self.geom.mechanism).decode(r.space, code)
-        return decode(r.space, code)
+        return self.geom.decode(r.space, int(sampled_label(self)[leaf]))
 
     def meta(self) -> dict:
         """The file's metadata: format, space, slice, geometry, depths, timing."""
@@ -283,3 +277,42 @@ class Map:
         return cls(region=region, geom=geom, depth=int(meta["depth"]),
                    min_depth=int(meta["min_depth"]), seconds=float(meta["seconds"]),
                    extra=meta.get("extra", {}), status=status, **arrays)
+
+
+def locate(m: Map, P) -> np.ndarray:
+    """Index of the leaf holding each point (N, 3) of full coordinates, -1 outside.
+
+    Uses the same Morton keys as :mod:`certify.adjacency`: the holding leaf is the
+    one with the largest leaf key not above the point's finest-cell key.
+    Angles on periodic axes are wrapped into the domain first.
+    """
+    r = m.region
+    P = np.atleast_2d(np.asarray(P, dtype=np.float64))
+    V = P[:, r.axis_index].copy()
+    top = np.int64(1) << m.depth
+    for d in range(r.ndim):
+        if r.periodic[d]:
+            span = r.hi[d] - r.lo[d]
+            V[:, d] = r.lo[d] + np.mod(V[:, d] - r.lo[d], span)
+    u = (V - r.lo) / (r.hi - r.lo)
+    inside = np.all((u >= 0) & (u <= 1), axis=1) & np.all(np.isfinite(u), axis=1)
+    cells = np.clip(np.floor(np.nan_to_num(u) * top).astype(np.int64), 0, top - 1)
+    shift = (m.depth - m.level.astype(np.int64))
+    keys = morton_keys(m.coords << shift[:, None], m.depth)
+    order = np.argsort(keys, kind="stable")
+    pos = np.searchsorted(keys[order], morton_keys(cells, m.depth), side="right") - 1
+    return np.where(inside & (pos >= 0), order[np.maximum(pos, 0)], -1)
+
+
+def sampled_label(m: Map) -> np.ndarray:
+    """The label of each leaf as samples read it (pictures, :meth:`Map.label_at`).
+
+    A uniform leaf keeps its proved label. A boundary leaf whose sampled
+    labels (centre and corners) all agree takes that label; leaves with mixed
+    samples give -1. Regions are not built from it (a leaf whose samples
+    agree can still hold a boundary): see :func:`octree.joins.region_key`.
+    """
+    seen = m.seen
+    valid = seen >= 0
+    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
+    return np.where(m.label >= 0, m.label, np.where(agree, seen[:, 0], -1)).astype(np.int64)

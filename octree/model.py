@@ -278,7 +278,7 @@ def _dkp_solve(t, out):
 
 # --- labels (see octree.labels for the encoding) ----------------------------
 @jit
-def _ws_fields(x, y, phi, g):
+def ws_fields(x, y, phi, g):
     """(reachable, sp_sign, dkp, dkp_in_aspect) of a pose."""
     if not _reachable(x, y, phi, g):
         return 0, 0, 0, 0
@@ -299,20 +299,20 @@ def _ws_fields(x, y, phi, g):
 
 
 @jit
-def _ws_fields_count(x, y, phi, g):
-    """:func:`_ws_fields` from the root count alone (no root is computed).
+def ws_fields_count(x, y, phi, g):
+    """:func:`ws_fields` from the root count alone (no root is computed).
 
     ``dkp_in_aspect = dkp / 2`` is a theorem here: det A = -f'(phi) at every
     DKP solution (``udom verify-paper`` checks the identity exactly), and the
     simple roots of f alternate in the sign of f'. The maps use this form;
-    :func:`_ws_fields` solves for the roots and is the reference.
+    :func:`ws_fields` solves for the roots and is the reference.
     """
-    return _ws_fields_count_cs(x, y, math.cos(phi), math.sin(phi), g)
+    return ws_fields_count_cs(x, y, math.cos(phi), math.sin(phi), g)
 
 
 @jit
-def _ws_fields_count_cs(x, y, c, s, g):
-    """:func:`_ws_fields_count` at a pose given by ``cos phi`` and ``sin phi``
+def ws_fields_count_cs(x, y, c, s, g):
+    """:func:`ws_fields_count` at a pose given by ``cos phi`` and ``sin phi``
     (the corners of a box share their phi: the label step computes them once)."""
     l2, l3, a, b = g[0], g[1], g[2], g[3]
     k = x + b * c                     # l3 cos alpha3 (eq. 1), no acos/cos round trip
@@ -326,8 +326,8 @@ def _ws_fields_count_cs(x, y, c, s, g):
 
 
 @jit
-def _jt_fields_count(rho1, a2, a3, g):
-    """:func:`_jt_fields` from the root count alone (see :func:`_ws_fields_count`)."""
+def jt_fields_count(rho1, a2, a3, g):
+    """:func:`jt_fields` from the root count alone (see :func:`ws_fields_count`)."""
     s2 = 1 if math.cos(a2) > 0.0 else -1
     s3 = 1 if math.sin(a3) > 0.0 else -1
     n = _dkp_count(_dkp_trig(rho1, a2, a3, g))
@@ -335,7 +335,7 @@ def _jt_fields_count(rho1, a2, a3, g):
 
 
 @jit
-def _jt_fields(rho1, a2, a3, g):
+def jt_fields(rho1, a2, a3, g):
     """(s2, s3, dkp, dkp_pos, dkp_neg) of a joint point."""
     s2 = 1 if math.cos(a2) > 0.0 else -1
     s3 = 1 if math.sin(a3) > 0.0 else -1
@@ -384,7 +384,7 @@ def _det_batch(P, g, which, out):
 
 
 # --- public wrappers ---------------------------------------------------------
-def _points(P, name):
+def label_points(P, name):
     arr = np.ascontiguousarray(np.asarray(P, dtype=np.float64))
     if arr.ndim == 1:
         arr = arr[None, :]
@@ -416,7 +416,7 @@ def ik(X, /, *, mode=(1, 1), geom=None):
     q : (N, 3) float64 of (rho1, alpha2, alpha3), NaN where not reachable
     reachable : (N,) bool, ``|y| < l2`` and ``|x + b cos phi| < l3``
     """
-    X = _points(X, "X")
+    X = label_points(X, "X")
     s2, s3 = (int(np.sign(m)) for m in mode)
     if s2 == 0 or s3 == 0:
         raise InputError(f"mode must be two signs (+-1, +-1), got {mode}")
@@ -435,7 +435,7 @@ def dkp(q, /, *, geom=None):
     poses : (N, 4, 3) float64; ``poses[i, :count[i]]`` are the solutions
         (x, y, phi), sorted by phi in [-pi, pi); the rest is NaN.
     """
-    q = _points(q, "q")
+    q = label_points(q, "q")
     g = _geom(geom)
     count = np.empty(q.shape[0], dtype=np.int64)
     phis = np.empty((q.shape[0], 4))
@@ -449,7 +449,7 @@ def dkp(q, /, *, geom=None):
 
 def det_a(X, /, *, geom=None):
     """det A = det(dF/dX) at poses (eq. 3); equals 2 S_P (docs/model.md fact 1)."""
-    X = _points(X, "X")
+    X = label_points(X, "X")
     out = np.empty(X.shape[0])
     _det_batch(X, _geom(geom), 0, out)
     return out
@@ -457,7 +457,7 @@ def det_a(X, /, *, geom=None):
 
 def det_b(q, /, *, geom=None):
     """det B = det(dF/dq) at joint points (eq. 3): the serial singularity S_s."""
-    q = _points(q, "q")
+    q = label_points(q, "q")
     out = np.empty(q.shape[0])
     _det_batch(q, _geom(geom), 1, out)
     return out

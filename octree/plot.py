@@ -129,7 +129,7 @@ def label_text(space: int, code: int, describe=None) -> str:
     return fields_text(decode(space, code) if describe is None else describe(code), space)
 
 
-def _meanings(m: Map, describe=None) -> dict:
+def label_meanings(m: Map, describe=None) -> dict:
     """code -> (SCHEME key, words) for the codes of a map."""
     sp = m.region.space
     out = {}
@@ -234,7 +234,7 @@ def leaf_meanings(m: Map, describe=None) -> list:
     (:data:`STATUS_MEANINGS`): a boundary proved to straddle is mid grey, an
     undecided leaf black, so that what is proved and what is not differ in
     the picture."""
-    mean = _meanings(m, describe)
+    mean = label_meanings(m, describe)
     keys = [mean[int(c)][0] for c in m.label]
     if m.status is not None:
         st = np.asarray(m.status)
@@ -248,7 +248,7 @@ def map_handles(m: Map, describe=None) -> list:
     """Legend handles of a map's labels, in words; one per meaning and text; on a
     certified map, the statuses drawn (:func:`leaf_meanings`) too."""
     out, seen = [], set()
-    order = sorted(_meanings(m, describe).items(), key=lambda kv: (kv[0] < 0, kv[0]))
+    order = sorted(label_meanings(m, describe).items(), key=lambda kv: (kv[0] < 0, kv[0]))
     drawn = set(leaf_meanings(m, describe)) if m.status is not None else None
     for _, (key, text) in order:
         if drawn is not None and key not in drawn:

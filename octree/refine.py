@@ -27,7 +27,7 @@ from certify.maps import CERTIFIED, certify_map, prover_for
 
 from .joins import box_test
 from .regions import decoder, components, label_regions
-from .subdivision import (CHUNK, MAX_DEPTH, Steps, _estimated_boxes, available_memory,
+from .subdivision import (CHUNK, MAX_DEPTH, Steps, estimated_boxes, available_memory,
                           check_depth, children, progress)
 
 
@@ -175,7 +175,7 @@ def refine(m, *, levels: int = 4, budget_s: float | None = None,
             if bar is None:
                 bar = progress(1, quiet, "refine", unit="leaf")
             if bar is not None:
-                bar.total = _estimated_boxes(done, targets.size, levels - k, n)
+                bar.total = estimated_boxes(done, targets.size, levels - k, n)
                 bar.set_postfix(level=k + 1, leaves=cur.n_leaves, refresh=False)
                 bar.refresh()
             parts = []

@@ -18,44 +18,22 @@ decreasing measure), so a region keeps its id across depths.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from certify.adjacency import component_keys, label_components, morton_keys
+from certify.adjacency import component_keys, label_components
 from certify.boxes import JOINT, WORKSPACE
 from certify.jit import jit
-from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, decode, field
+from certify.labels import J_MODE, W_DKP, W_REACH, W_SP, field
 
+from .generic import pipeline
+from .joins import label_keys, region_key, w_aspect_key, w_aspect_keys
 from .labels import mode_index
-from .maps import Map
+from .maps import Map, locate, sampled_label  # noqa: F401 (the regions' API names them)
 from .model import MODES
-
-
-def locate(m: Map, P) -> np.ndarray:
-    """Index of the leaf holding each point (N, 3) of full coordinates, -1 outside.
-
-    Uses the same Morton keys as :mod:`certify.adjacency`: the holding leaf is the
-    one with the largest leaf key not above the point's finest-cell key.
-    Angles on periodic axes are wrapped into the domain first.
-    """
-    r = m.region
-    P = np.atleast_2d(np.asarray(P, dtype=np.float64))
-    V = P[:, r.axis_index].copy()
-    top = np.int64(1) << m.depth
-    for d in range(r.ndim):
-        if r.periodic[d]:
-            span = r.hi[d] - r.lo[d]
-            V[:, d] = r.lo[d] + np.mod(V[:, d] - r.lo[d], span)
-    u = (V - r.lo) / (r.hi - r.lo)
-    inside = np.all((u >= 0) & (u <= 1), axis=1) & np.all(np.isfinite(u), axis=1)
-    cells = np.clip(np.floor(np.nan_to_num(u) * top).astype(np.int64), 0, top - 1)
-    shift = (m.depth - m.level.astype(np.int64))
-    keys = morton_keys(m.coords << shift[:, None], m.depth)
-    order = np.argsort(keys, kind="stable")
-    pos = np.searchsorted(keys[order], morton_keys(cells, m.depth), side="right") - 1
-    return np.where(inside & (pos >= 0), order[np.maximum(pos, 0)], -1)
 
 
 @dataclass
@@ -219,20 +197,6 @@ def components(m: Map, key: np.ndarray, describe, periodic=None) -> Components:
     return Components(_renumber(raw, rank), regions)
 
 
-def sampled_label(m: Map) -> np.ndarray:
-    """The label of each leaf as samples read it (pictures, :meth:`Map.label_at`).
-
-    A uniform leaf keeps its proved label. A boundary leaf whose sampled
-    labels (centre and corners) all agree takes that label; leaves with mixed
-    samples give -1. Regions are not built from it (a leaf whose samples
-    agree can still hold a boundary): see :func:`region_key`.
-    """
-    seen = m.seen
-    valid = seen >= 0
-    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
-    return np.where(m.label >= 0, m.label, np.where(agree, seen[:, 0], -1)).astype(np.int64)
-
-
 def count_sampled(m: Map) -> bool:
     """Whether the map's box test proves the DKP count on no reachable
     workspace leaf while it proves reachability and the sign of det A on some.
@@ -250,20 +214,6 @@ def count_sampled(m: Map) -> bool:
     both = (m.proven & (W_REACH | W_SP)) == (W_REACH | W_SP)
     reach = both & ((m.seen[:, 0] & 1) > 0)
     return bool(reach.any()) and not bool((reach & ((m.proven & W_DKP) > 0)).any())
-
-
-def region_key(label, proven, seen, sampled: bool) -> np.ndarray:
-    """The key of leaves for label regions: the proved label, -1 for a leaf
-    whose label is not proved; with ``sampled`` (:func:`count_sampled`), also
-    the label of a leaf whose reachability and det A sign are proved and
-    whose samples agree on the rest."""
-    key = np.asarray(label).astype(np.int64)
-    if not sampled:
-        return key
-    valid = seen >= 0
-    agree = np.where(valid, seen == seen[:, :1], True).all(axis=1)
-    both = (np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)
-    return np.where(key >= 0, key, np.where(both & agree, seen[:, 0], -1)).astype(np.int64)
 
 
 class Regions(NamedTuple):
@@ -404,7 +354,6 @@ def label_regions(m: Map, **budget) -> Regions:
     >>> sum(1 for g in r.regions if g.label["reachable"])
     6
     """
-    from .joins import label_keys
     sp = m.region.space
     describe = decoder(m)
     sampled = count_sampled(m)
@@ -418,20 +367,9 @@ def label_regions(m: Map, **budget) -> Regions:
 
 
 def decoder(m: Map):
-    """``decode(space, code)`` of the map's mechanism."""
-    if getattr(m.geom, "mechanism", None) is not None:
-        from .generic import pipeline
-        return pipeline(m.geom.mechanism).decode
-    return decode
-
-
-def w_aspect_key(proven, centre) -> np.ndarray:
-    """The W-aspect key of leaves: 1 (det A > 0) or 0 (det A < 0) where
-    reachability and the sign of S_P are proved, else -1."""
-    c = np.asarray(centre)                 # the codes' own int16: no int64 copies
-    ok = ((np.asarray(proven) & (W_REACH | W_SP)) == (W_REACH | W_SP)) & field(WORKSPACE, c,
-                                                                              "reachable")
-    return np.where(ok, (field(WORKSPACE, c, "sp_sign") > 0).astype(np.int64), -1)
+    """``decode(space, code)`` of the map's mechanism (``m.geom.decode``:
+    :meth:`certify.geometry.Geometry.decode`, :meth:`octree.design.Design.decode`)."""
+    return m.geom.decode
 
 
 def w_aspects(m: Map, **budget) -> Regions:
@@ -443,7 +381,6 @@ def w_aspects(m: Map, **budget) -> Regions:
     """
     if m.region.space != WORKSPACE:
         raise ValueError("W-aspects are regions of the workspace")
-    from .joins import w_aspect_keys
     return joined(m, w_aspect_key(m.proven, m.seen[:, 0]),
                   lambda k: {"reachable": True, "sp_sign": 1 if k else -1},
                   w_aspect_keys(m), **budget)
@@ -473,3 +410,44 @@ def q_aspects(m: Map, sign: int) -> Components:
         return {"mode": list(MODES[k]), "sp_sign": sign}
 
     return components(m, key, describe)
+
+
+def mechanism_summary(m: Map) -> dict:
+    """What ``udom map --json`` prints for a map of a mechanism (``m.geom`` a
+    :class:`octree.design.Design`): its leaves, label regions, W-aspects
+    (workspace) or Q-aspects (joint space)."""
+    pipe = pipeline(m.geom.mechanism)
+    t0 = time.perf_counter()
+    sp = m.region.space
+    lr = label_regions(m)
+    d = pipe.derivation
+    out = {"mechanism": pipe.mechanism.name, "space": m.region.space_name,
+           "axes": list(m.region.axes), "slice": m.region.slice_text,
+           "geometry": pipe.mechanism.geometry_dict(), "depth": m.depth,
+           "min_depth": m.min_depth, "leaves": m.n_leaves,
+           "boundary_leaves": int(m.boundary.sum()),
+           "boundary_measure": float(m.measures()[m.boundary].sum()),
+           "seconds": m.seconds, "seconds_map": m.seconds,
+           "regions": [r.as_dict() for r in lr.regions],
+           "unresolved": lr.unresolved, "joins": lr.joins}
+    if sp == WORKSPACE:
+        out["mode"] = {"index": m.geom.mode,
+                       "signs": list(d.mode_names[m.geom.mode]),
+                       "same_in_every_mode": d.mode_independent}
+        wa = w_aspects(m)
+        out["w_aspects"] = [r.as_dict() for r in wa.regions]
+        out["w_aspects_unresolved"] = wa.unresolved
+        out["w_aspects_joins"] = wa.joins
+    else:
+        out["q_aspects"] = []
+        seen = np.where(m.seen >= 0, m.seen, 0).astype(np.int64)
+        for sign, shift in ((1, 5), (-1, 8)):
+            cnt = (seen >> shift) & 7
+            has = np.where(m.seen >= 0, cnt > 0, True).all(axis=1) & (m.seen[:, 0] >= 0)
+            mode = seen[:, 0] & 0b100000000011
+            key = np.where(((m.proven & J_MODE) > 0) & has, mode, -1)
+            comps = components(m, key, lambda k, s=sign: {
+                "mode": pipe.decode(JOINT, int(k))["mode"], "sp_sign": s})[1]
+            out["q_aspects"] += [r.as_dict() for r in comps]
+    out["seconds_regions"] = time.perf_counter() - t0
+    return out

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 from certify.cusps import find_cusps
 from certify.errors import InputError
-from certify.geometry import Geometry
+from certify.geometry import PAPER_JOINT_SLICE, Geometry
 
 from .domains import analyze_map, basic_components, shared_modes
 from .model import MODES
@@ -99,7 +99,7 @@ def analyze(slice_text: str | None = "y=0.5", *, depth: int | None = None,
     an = analyze_map(m)
     counts = region_counts(m) if not three_d else None
     if three_d:
-        cusp_slice = "alpha2=asin(1/6)"
+        cusp_slice = PAPER_JOINT_SLICE
     else:
         expr = slice_text.split("=", 1)[1].strip()
         cusp_slice = f"alpha2=asin(({expr})/({geom.l2!r}))"
@@ -108,7 +108,7 @@ def analyze(slice_text: str | None = "y=0.5", *, depth: int | None = None,
     fig10 = None
     if not three_d and paper_geom and abs(m.region.slice_value - 0.5) < 1e-15:
         fig10 = analyze_trajectory(FIG10_PATH, slice_text, geom, analysis=an)
-    ref_cusps = cusps if cusp_slice == "alpha2=asin(1/6)" else find_cusps("alpha2=asin(1/6)", geom)
+    ref_cusps = cusps if cusp_slice == PAPER_JOINT_SLICE else find_cusps(PAPER_JOINT_SLICE, geom)
     per_mode = []
     for k, mode in enumerate(MODES):
         per_mode.append({"mode": list(mode), "domains": [

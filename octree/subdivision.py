@@ -25,7 +25,7 @@ from certify.jit import pjit
 from certify.labels import FULL
 from certify.maps import fibre_kernels
 
-from .labels import _classify, _leaf_codes
+from .labels import classify_boxes, leaf_codes
 from .maps import Map
 from .spaces import Region, make_region
 
@@ -170,7 +170,7 @@ def announce_compile(dispatchers, quiet: bool) -> None:
         sys.stderr.flush()
 
 
-def _estimated_boxes(done: int, next_boxes: int, levels_left: int, n: int) -> int:
+def estimated_boxes(done: int, next_boxes: int, levels_left: int, n: int) -> int:
     """Boxes a subdivision will classify in all: those done, and a projection.
 
     Past the first levels only the boxes on the boundary (a hypersurface) are
@@ -216,7 +216,7 @@ def label_leaves(region: Region, g, boxes, level: int, uniform, k_seen: int):
     labels of its centre and corners (``octree.labels._leaf_codes``), -1 padded.
     """
     seen = np.empty((boxes.shape[0], k_seen), dtype=np.int16)
-    _leaf_codes(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
+    leaf_codes(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
                 region.space, g, np.ascontiguousarray(uniform), seen)
     label = np.where(uniform, seen[:, 0], -1).astype(np.int16)
     return label, seen
@@ -247,7 +247,7 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
     # kernels from the cache (or compiles them) and would spoil the rate and ETA.
     show = not quiet and sys.stderr.isatty()
     bar = None
-    done, total = 0, _estimated_boxes(0, 1, depth + 1, n)
+    done, total = 0, estimated_boxes(0, 1, depth + 1, n)
     try:
         for level in range(depth + 1):
             m = boxes.shape[0]
@@ -275,7 +275,7 @@ def subdivide(region: Region, depth: int, min_depth: int, full: int, classify, l
                 out["proven"].append(proven[leaf])
                 out["seen"].append(seen)
             n_split = m - int(np.count_nonzero(leaf))
-            total = _estimated_boxes(done, n_split * 2 ** n, depth - level, n)
+            total = estimated_boxes(done, n_split * 2 ** n, depth - level, n)
             if bar is not None:
                 bar.total = total
                 bar.set_postfix(level=level, leaves=sum(len(v) for v in out["level"]))
@@ -310,7 +310,7 @@ def box_test(region: Region, geom: Geometry):
 
     def classify(boxes, level):
         proven = np.empty(boxes.shape[0], dtype=np.uint8)
-        _classify(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
+        classify_boxes(boxes, level, region.lo, region.hi, region.axis_index, region.fixed,
                   region.space, g, kb, *fk, proven)
         return proven
 
@@ -350,7 +350,7 @@ def build_map(space, slice_text=None, *, geom: Geometry | None = None, depth: in
     if min_depth is None:
         min_depth = min(4, depth)
     check_depth(n, depth, min_depth)
-    announce_compile((_classify, _leaf_codes), quiet)
+    announce_compile((classify_boxes, leaf_codes), quiet)
     classify, label, full = box_test(region, geom)
     cat, seconds = subdivide(region, depth, min_depth, full, classify, label,
                              quiet, f"{region.space_name} map")

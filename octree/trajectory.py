@@ -26,8 +26,8 @@ from certify.geometry import Geometry
 from certify.paths import certify_path
 
 from .domains import analyze_map, region_at
+from .maps import locate
 from .model import MODES, ik
-from .regions import locate
 from .subdivision import build_map
 
 #: the path of the paper's Fig. 10, (x, phi) in the slice y = 1/2

@@ -24,6 +24,7 @@ from certify.labels import decode
 from certify.mechanism import builtin_path, exact_number, load, parse_polynomial, reduce_trig
 from octree.generic import load_map, pipeline
 from octree.labels import point_labels
+from octree.regions import mechanism_summary
 
 DATA = Path(__file__).parent / "data"
 
@@ -230,7 +231,7 @@ def test_a_reached_pose_is_among_its_own_dkp_solutions():
 
 # --- maps ------------------------------------------------------------------------
 def _check_map(pipe, m):
-    s = pipe.summary(m)
+    s = mechanism_summary(m)
     total = float(np.prod(m.region.hi - m.region.lo))
     assert math.isclose(float(m.measures().sum()), total, rel_tol=1e-9)
     # a region's interior point has the region's label

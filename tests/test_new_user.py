@@ -217,9 +217,9 @@ def test_compile_notice_only_when_cold(tmp_path, monkeypatch):
     subdivision.announce_compile([Fake(tmp_path / "none.nbi")], quiet=True)
     assert err.getvalue().count("compiling") == 1
     # the real kernels, once run here, are warm
-    from octree.labels import _classify
+    from octree.labels import classify_boxes
     build_map("workspace", "y=0.5", depth=3)
-    assert not subdivision.kernels_cold(_classify)
+    assert not subdivision.kernels_cold(classify_boxes)
 
 
 def test_named_results_unpack_as_before():

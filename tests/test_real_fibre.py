@@ -130,7 +130,7 @@ def test_a_box_on_a_real_double_root_curve_is_never_certified(slice0):
 
 def test_fast_map_leaves_on_the_complex_arc_are_uniform(slice0):
     m, _ = slice0
-    from octree.labels import _classify
+    from octree.labels import classify_boxes
     r = m.region
     from certify.algebra import slice_bank
     from certify.boxes import box_kernels
@@ -143,7 +143,7 @@ def test_fast_map_leaves_on_the_complex_arc_are_uniform(slice0):
             assert fields(JOINT, m.label[leaf])["dkp"] == 0
             # the same box without the fibre test: the count is not proved
             proven = np.empty(1, dtype=np.uint8)
-            _classify(m.coords[[leaf]], int(m.level[leaf]), r.lo, r.hi, r.axis_index,
+            classify_boxes(m.coords[[leaf]], int(m.level[leaf]), r.lo, r.hi, r.axis_index,
                       r.fixed, r.space, m.geom.as_array(), kb, *fibre_kernels(m.geom, 0),
                       proven)
             assert not proven[0] & J_DKP

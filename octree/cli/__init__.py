@@ -17,6 +17,7 @@ import sys
 import time
 
 from certify.errors import InputError
+from certify.geometry import PAPER_JOINT_SLICE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,106 +35,12 @@ class _Parser(argparse.ArgumentParser):
         return super().format_help()
 
 
-# --- output paths: one check for every command, before any computation ----------
-#: what an output may be: a map file, a picture, or a folder of files
-MAP_FILE, PLOT_FILE, FOLDER = "map", "plot", "folder"
-
-
-def _plot_formats() -> dict:
-    """The file formats matplotlib can write (extension -> description).
-
-    On a fresh machine the first import of matplotlib builds its font cache and
-    says so on stderr; that line would come before our one-line refusal, so the
-    font manager's log is silenced for this import.
-    """
-    import logging
-    log = logging.getLogger("matplotlib.font_manager")
-    level = log.level
-    log.setLevel(logging.ERROR)
-    try:
-        from matplotlib.backend_bases import FigureCanvasBase
-    finally:
-        log.setLevel(level)
-    return FigureCanvasBase.get_supported_filetypes()
-
-
-def _writable_folder(folder: str, what: str) -> None:
-    import os
-    import tempfile
-    if not os.path.isdir(folder):
-        raise InputError(f"{what}: the folder {folder} does not exist; create it first "
-                         "or choose another path")
-    try:
-        # the one reliable test (permissions, read-only or special file systems):
-        # create and remove a file where the output will go
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as exc:
-        raise InputError(f"{what}: cannot create a file in the folder {folder} "
-                         f"({exc.strerror or exc}); choose another path")
-
-
-def check_output(path: str, kind: str, option: str = "-o") -> None:
-    """Refuse an output path that cannot be written, before any computation.
-
-    Parameters
-    ----------
-    path : str
-        The path the user gave.
-    kind : ``MAP_FILE`` (a ``.npz`` map), ``PLOT_FILE`` (a picture in a format
-        matplotlib writes: .png, .pdf, .svg, ...), ``FOLDER`` (created if
-        missing, inside an existing folder), or an extension such as
-        ``".parquet"`` for a file of another writer.
-    option : str
-        The option's name, for the message.
-
-    Raises
-    ------
-    InputError
-        The folder is missing or not writable, the path is a folder where a
-        file is wanted (or a file where a folder is), or the extension is not
-        one the writer supports.
-    """
-    import os
-    what = f"{option} {path}"
-    full = os.path.abspath(os.path.expanduser(path))
-    if kind == FOLDER:
-        if os.path.exists(full) and not os.path.isdir(full):
-            raise InputError(f"{what}: is a file; {option} takes a folder")
-        _writable_folder(full if os.path.isdir(full) else os.path.dirname(full), what)
-        return
-    if os.path.isdir(full):
-        raise InputError(f"{what}: is a folder; {option} takes a file name")
-    ext = os.path.splitext(full)[1].lower().lstrip(".")
-    if kind == MAP_FILE and ext != "npz":
-        raise InputError(f"{what}: a map is saved as .npz; use e.g. {option} map.npz")
-    if kind.startswith(".") and ext != kind[1:].lower():
-        raise InputError(f"{what}: this output is written as {kind}; use e.g. "
-                         f"{option} out{kind}")
-    # the usual formats need no import of matplotlib (half a second)
-    if kind == PLOT_FILE and ext not in ("png", "pdf", "svg"):
-        formats = _plot_formats()
-        if ext not in formats:
-            raise InputError(f"{what}: pictures are written as .png, .pdf, .svg (or "
-                             f"{', '.join('.' + f for f in sorted(formats) if f not in ('png', 'pdf', 'svg'))}), "
-                             f"not {'.' + ext if ext else 'a file without extension'}")
-    _writable_folder(os.path.dirname(full), what)
-    if os.path.exists(full) and not os.access(full, os.W_OK):
-        raise InputError(f"{what}: the file exists and is not writable")
-
-
-def _check_outputs(args) -> None:
-    """Every output of the command (its ``outputs`` default: attribute -> kind)."""
-    for attr, kind in getattr(args, "outputs", {}).items():
-        value = getattr(args, attr, None)
-        if value:
-            option = "--" + attr if attr != "output" else "-o"
-            check_output(value, kind, option)
+from .outputs import FOLDER, MAP_FILE, PLOT_FILE, check_outputs
 
 
 def _summary(m, seconds=None, quiet=True) -> dict:
-    from .regions import label_regions, q_aspects, w_aspects
-    from .subdivision import Steps
+    from ..regions import label_regions, q_aspects, w_aspects
+    from ..subdivision import Steps
     from certify.boxes import WORKSPACE
 
     t0 = time.perf_counter()
@@ -167,22 +74,18 @@ def _summary(m, seconds=None, quiet=True) -> dict:
     return out, regs
 
 
-def _announce(args, *kernels: str) -> None:
+def _announce(args, *kernels) -> None:
     """"compiling kernels (once)" on stderr when the Numba cache of these
-    kernels (``"module:name"``, entry kernels the command always calls) is cold;
-    see :func:`octree.subdivision.kernels_cold`."""
-    import importlib
-    from .subdivision import announce_compile
-    found = []
-    for k in kernels:
-        mod, _, name = k.partition(":")
-        found.append(getattr(importlib.import_module(mod), name))
-    announce_compile(found, getattr(args, "quiet", False))
+    kernels (the entry kernels the command always calls: a module's
+    ``MAP_KERNELS``, ``PROOF_KERNELS``, ...) is cold; see
+    :func:`octree.subdivision.kernels_cold`."""
+    from ..subdivision import announce_compile
+    announce_compile(kernels, getattr(args, "quiet", False))
 
 
 def _steps(args, total: int, desc: str):
     """Progress of a command's steps on a terminal (:class:`octree.subdivision.Steps`)."""
-    from .subdivision import Steps
+    from ..subdivision import Steps
     return Steps(total, getattr(args, "quiet", False), desc)
 
 
@@ -234,8 +137,6 @@ def _mechanism(args):
     return load(name).with_params(params)
 
 
-#: the paper's joint slice (Fig. 7, 8), the default of ``udom cusps``
-PAPER_JOINT_SLICE = "alpha2=asin(1/6)"
 
 
 def _paper_only(args, what: str) -> None:
@@ -249,36 +150,38 @@ def _save_map(args, m) -> None:
     if args.output:
         m.save(args.output)
     if args.vtk:
-        from .export import write_vtu
+        from ..export import write_vtu
         write_vtu(m, args.vtk)
 
 
 def cmd_map(args) -> int:
     from certify.geometry import Geometry
-    from .subdivision import build_map
+    from ..subdivision import build_map
 
     mech = _mechanism(args)
     if args.plot and args.slice is None and (mech is None or mech.dof == 3):
         raise InputError("--plot draws 2D slices; add --slice, e.g. --slice y=0.5")
     if args.vtk:
-        from .export import require
+        from ..export import require
         require("meshio", "--vtk")           # the optional extra, before any work
     if mech is not None:
-        from .generic import pipeline
+        from ..generic import pipeline
+        from ..regions import mechanism_summary
         pipe = pipeline(mech)
         pipe.region(args.space, args.slice)       # bad slices fail before any work
         pipe.branches(args.mode)
         t0 = time.perf_counter()
-        _announce(args, "octree.generic:_classify", "octree.generic:_codes")
+        from ..generic import MAP_KERNELS
+        _announce(args, *MAP_KERNELS)
         m = pipe.build_map(args.space, args.slice, depth=args.depth,
                            min_depth=args.min_depth, mode=args.mode, quiet=args.quiet)
         _save_map(args, m)
         with _steps(args, 1, "regions") as step:
             step("regions and aspects")
-            summary = pipe.summary(m)
+            summary = mechanism_summary(m)
         summary["total_seconds"] = time.perf_counter() - t0
         if args.plot:
-            from .plot import plot_map
+            from ..plot import plot_map
             with _steps(args, 1, "plot") as step:
                 step(f"drawing {args.plot}")
                 plot_map(m, args.plot, None, title=f"{mech.name} {args.space}"
@@ -294,7 +197,7 @@ def cmd_map(args) -> int:
     summary, regs = _summary(m, quiet=args.quiet)
     summary["total_seconds"] = time.perf_counter() - t0
     if args.plot:
-        from .plot import plot_map
+        from ..plot import plot_map
         with _steps(args, 1, "plot") as step:
             step(f"drawing {args.plot}")
             plot_map(m, args.plot, regs)
@@ -391,21 +294,22 @@ def cmd_derive(args) -> int:
 
 
 def cmd_regions(args) -> int:
-    from .generic import load_map
-    from .maps import Map
+    from ..generic import load_map
+    from ..maps import Map
 
     m = load_map(args.file)
     if args.plot and m.region.ndim != 2:
         raise InputError(f"--plot draws 2D slices and {args.file} is a 3D map; map a slice "
                          "(udom map ... --slice y=0.5 -o FILE.npz) or drop --plot")
     if not isinstance(m, Map) or m.extra.get("mechanism", "rpr2prr") != "rpr2prr":
-        from .generic import pipeline
+        from ..generic import pipeline
+        from ..regions import mechanism_summary
         pipe = pipeline(m.geom.mechanism)
         with _steps(args, 1, "regions") as step:
             step("regions and aspects")
-            summary = pipe.summary(m)
+            summary = mechanism_summary(m)
         if args.plot:
-            from .plot import plot_map
+            from ..plot import plot_map
             with _steps(args, 1, "plot") as step:
                 step(f"drawing {args.plot}")
                 plot_map(m, args.plot, None,
@@ -414,7 +318,7 @@ def cmd_regions(args) -> int:
         return 0
     summary, regs = _summary(m, quiet=args.quiet)
     if args.plot:
-        from .plot import plot_map
+        from ..plot import plot_map
         with _steps(args, 1, "plot") as step:
             step(f"drawing {args.plot}")
             plot_map(m, args.plot, regs)
@@ -427,11 +331,15 @@ def cmd_certify(args) -> int:
         if value is not None and not args.refine:
             raise InputError(f"{opt} limits --refine; add --refine or drop {opt}")
     from certify.maps import certify_map
-    from .generic import load_map
-    from .refine import refine, region_report
+    from ..design import Design
+    from ..generic import load_map
+    from ..refine import refine, region_report
     m = load_map(args.file)        # the mechanism and its working mode come with the map
-    _announce(args, "certify.generic_maps:_leaf_proofs" if getattr(m.geom, "mechanism", None)
-              else "certify.maps:_leaf_signs")
+    if isinstance(m.geom, Design):
+        from certify.generic_maps import PROOF_KERNELS
+    else:
+        from certify.maps import PROOF_KERNELS
+    _announce(args, *PROOF_KERNELS)
     if args.refine:
         out, cert, origin = refine(m, levels=4 if args.levels is None else args.levels,
                                    budget_s=args.budget, quiet=args.quiet)
@@ -478,6 +386,30 @@ def cmd_certify(args) -> int:
     return 1 if summary["contradicted"] else 0
 
 
+def cmd_verify(args) -> int:
+    """``udom verify``: a claims file's statements checked on a mechanism
+    (:func:`certify.claims.verify_claims`); exit 1 when one is false."""
+    from certify.claims import verify_claims
+    from certify.mechanism import DEFAULT, load, parse_params
+
+    mech = load(args.mechanism or DEFAULT).with_params(parse_params(args.param))
+    with _steps(args, 1, "verify") as step:
+        step(f"checking the claims of {args.claims}")
+        results = verify_claims(mech, args.claims)
+    failed = any(r.verdict is False for r in results)
+    if args.json:
+        print(json.dumps({"mechanism": mech.name, "claims": [r.as_json() for r in results],
+                          "passed": not failed,
+                          "undecided": sum(r.verdict is None for r in results)}))
+    else:
+        for r in results:
+            print(r.line())
+        counts = {k: sum(r.status == k for r in results)
+                  for k in ("true", "false", "undecided", "not applicable")}
+        print(", ".join(f"{v} {k}" for k, v in counts.items() if v) + f" of {len(results)}")
+    return 1 if failed else 0
+
+
 def cmd_verify_paper(args) -> int:
     from certify.paper import checks_json, verify_paper
     from certify.geometry import Geometry
@@ -501,7 +433,8 @@ def cmd_cusps(args) -> int:
     if mech is None:
         from certify.cusps import find_cusps
         geom = Geometry.parse(args.geometry)
-        _announce(args, "certify.cusps:_prune")
+        from certify.cusps import CUSP_KERNELS
+        _announce(args, *CUSP_KERNELS)
         with _steps(args, 1, "cusps") as step:
             step("branch and prune, Krawczyk proofs")
             out = find_cusps(args.slice or PAPER_JOINT_SLICE, geom)
@@ -564,7 +497,7 @@ _CUSP_REASONS = {
 
 def cmd_analyze(args) -> int:
     from certify.geometry import Geometry
-    from .report import analyze, analyze_mechanism, text, text_mechanism
+    from ..report import analyze, analyze_mechanism, text, text_mechanism
 
     mech = _mechanism(args)
     if mech is not None:
@@ -581,7 +514,8 @@ def cmd_analyze(args) -> int:
         raise InputError("--mode is for --mechanism: the RPR-2PRR's analysis holds "
                          "for its four working modes at once")
     geom = Geometry.parse(args.geometry)
-    _announce(args, "octree.labels:_classify")
+    from ..labels import MAP_KERNELS
+    _announce(args, *MAP_KERNELS)
     with _steps(args, 1, "analyze") as step:
         step("map, basic regions, uniqueness domains, cusps, the paper's claims")
         out = analyze(args.slice, depth=args.depth, geom=geom, quiet=args.quiet)
@@ -590,11 +524,11 @@ def cmd_analyze(args) -> int:
 
 
 def cmd_trajectory(args) -> int:
-    from .domains import analyze_map
+    from ..domains import analyze_map
     from certify.geometry import Geometry
-    from .subdivision import build_map
-    from .plot import plot_trajectory
-    from .trajectory import FIG10_PATH, analyze_trajectory, check_path
+    from ..subdivision import build_map
+    from ..plot import plot_trajectory
+    from ..trajectory import FIG10_PATH, analyze_trajectory, check_path
     mech = _mechanism(args)
     if mech is not None:
         return _trajectory_mechanism(args, mech)
@@ -649,9 +583,11 @@ def cmd_loop(args) -> int:
     centre = None
     if args.centre:
         centre = _parse_centre(args.centre, ("rho1", "alpha3"))
-    from .loop import lift_loop          # after the checks: the kernels' modules are slow
-    from .plot import plot_loop    # to import (Numba, flint)
-    _announce(args, "certify.cusps:_prune", "certify.lift:_newton")
+    from ..loop import lift_loop          # after the checks: the kernels' modules are slow
+    from ..plot import plot_loop    # to import (Numba, flint)
+    from certify.cusps import CUSP_KERNELS
+    from certify.lift import LIFT_KERNELS
+    _announce(args, *CUSP_KERNELS, *LIFT_KERNELS)
     with _steps(args, 2 if args.plot else 1, "loop") as step:
         step("cusps, lift and its certificate")
         out = lift_loop(args.slice, geom, centre=centre, radius=args.radius)
@@ -668,7 +604,7 @@ def cmd_loop(args) -> int:
 def _trajectory_mechanism(args, mech) -> int:
     """``udom trajectory --mechanism M``: the path certificate of det A in a mode."""
     from certify.paths import certify_path_mechanism
-    from .trajectory import parse_path
+    from ..trajectory import parse_path
     if args.plot:
         raise InputError("--plot draws the RPR-2PRR's trajectory only so far; drop --plot")
     if not args.path:
@@ -757,7 +693,7 @@ def _print_loop(args, out, where: str) -> int:
 def _loop_mechanism(args, mech) -> int:
     """``udom loop --mechanism M --slice NAME=VALUE``: any 3-DOF mechanism."""
     from certify.triple import parse_slice
-    from .loop import lift_loop_mechanism
+    from ..loop import lift_loop_mechanism
     if args.plot:
         raise InputError("--plot draws the RPR-2PRR's loop only so far; drop --plot")
     if mech.dof != 3:
@@ -775,7 +711,7 @@ def _loop_mechanism(args, mech) -> int:
 
 
 def cmd_figures(args) -> int:
-    from .figures import FIGURES, write_all
+    from ..figures import FIGURES, write_all
 
     only = None
     if args.only:
@@ -783,7 +719,8 @@ def cmd_figures(args) -> int:
         bad = [v for v in only if v not in FIGURES]
         if bad:
             raise InputError(f"unknown figure(s) {bad}; choose from {', '.join(FIGURES)}")
-    _announce(args, "octree.labels:_classify")
+    from ..labels import MAP_KERNELS
+    _announce(args, *MAP_KERNELS)
     done = write_all(args.output, depth=args.depth, quiet=args.quiet, only=only,
                      depth_3d=args.depth_3d)
     for name, path in done.items():
@@ -847,7 +784,7 @@ def _version() -> str:
 
 
 def _figure_names() -> str:
-    from .figures import FIGURES
+    from ..figures import FIGURES
     return "figures (for --only): " + ", ".join(FIGURES)
 
 
@@ -995,6 +932,15 @@ def parser() -> argparse.ArgumentParser:
     vp.add_argument("--quiet", action="store_true", help="no progress display")
     mech_options(vp)
     vp.set_defaults(func=cmd_verify_paper)
+    vf = sub.add_parser("verify", help="check a paper's claims (a TOML claims file) on a "
+                        "mechanism: true / false / undecided, with the evidence")
+    vf.add_argument("--claims", required=True,
+                    help="the claims file (.toml), or a shipped one by name: rpr2prr, "
+                         "3rpr, fivebar (docs/claims.md)")
+    vf.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    vf.add_argument("--quiet", action="store_true", help="no progress display")
+    mech_options(vf)
+    vf.set_defaults(func=cmd_verify)
     from .atlas import add_parser as _add_atlas
     _add_atlas(sub)
     return p
@@ -1003,7 +949,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = parser().parse_args(_negative_values(sys.argv[1:] if argv is None else argv))
     try:
-        _check_outputs(args)
+        check_outputs(args)
         return args.func(args)
     except InputError as exc:
         sys.stderr.write(f"udom: error: {exc}\n")
