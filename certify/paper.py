@@ -1,12 +1,19 @@
 """The paper's polynomials, transcribed, and exact checks of them.
 
-The transcriptions below are typed from the paper (Chablat, Moroz, Wenger),
-with their equation or section, as Python expressions over named variables;
-:func:`parse_poly` reads them into python-flint polynomials by walking their
-AST (never ``eval``). :func:`verify_paper` then compares each with what
-:mod:`certify.algebra` derives from eq. (10) for the same geometry, and checks
-docs/model.md facts 1-3 exactly. Every verdict is a comparison of exact rational
-polynomials: no floating point is involved anywhere in this module.
+The transcriptions are typed from the paper (Chablat, Moroz, Wenger), with
+their equation or section, in the shipped claims file
+``certify/claim_files/rpr2prr.toml`` (:mod:`certify.claims`): S_P (IV.B), eq. (11),
+S_C (IV.E) and pi_W(S_s) (IV.C), with the paper's variable names mapped to the
+mechanism's in its ``[variables]`` table. :func:`verify_paper` runs the claims
+of that file that the paper's checks need against the generic derivation of
+the ``rpr2prr`` mechanism (:mod:`certify.derive`) for the given geometry, and
+checks docs/model.md fact 3 against :mod:`certify.algebra`; every verdict is a
+comparison of exact rational polynomials: no floating point is involved.
+
+The texts are also module attributes (:data:`S_P_TEXT`, :data:`EQ11_TEXT`,
+:data:`S_C_TEXT`, :data:`PI_W_SS_TEXTS`), read from the claims file on import;
+:func:`verify_paper` checks whatever they hold, so that a caller (the tests)
+can substitute a misprint and see the check fail.
 
 Variables of the transcriptions: ``x, y``; ``c = cos(phi)``, ``s = sin(phi)``;
 ``rho1``; ``C2 = cos(alpha2)``, ``C3 = cos(alpha3)``.
@@ -14,37 +21,35 @@ Variables of the transcriptions: ``x, y``; ``c = cos(phi)``, ``s = sin(phi)``;
 from __future__ import annotations
 
 import ast
+import tomllib
 from dataclasses import asdict, dataclass
 
 import flint
 
-from .algebra import (JOINT_VARS, TAN_VARS, TRIG_VARS, jacobians, joint_discriminant, ring,
-                      strip_factor, to_fmpq, trig_to_tan, workspace_polynomials)
+from .algebra import JOINT_VARS, TAN_VARS, ring, to_fmpq, workspace_polynomials
+from .claims import match_both_ways, ratio, shipped, verify_claims  # noqa: F401 (re-exported)
 from .geometry import PAPER, Geometry
 
+#: the shipped claims file the transcriptions live in
+CLAIMS = "rpr2prr"
+
+
+def _transcriptions() -> dict:
+    doc = tomllib.loads(shipped(CLAIMS).read_text())
+    return {c["id"]: c for c in doc["claim"]}
+
+
+_T = _transcriptions()
 #: S_P, section IV.B, symbolic in a, b (valid for any geometry)
-S_P_TEXT = "y*a*c - x*a*s - b*s*x + a*b*s*c"
-
-#: eq. (11): pi_Q(S_P) for l2 = l3 = 3, a = b = 1; the paper's line breaks
-#: fall inside the products "558 cos(a3)^2 cos(a2)^2" and "13320 cos(a3)^2 cos(a2)^2"
-EQ11_TEXT = """
-rho1**8 + (42*C2**2 - 52 - 12*C3**2)*rho1**6
-+ (468*C3**2 + 960 - 1584*C2**2 - 558*C3**2*C2**2 - 18*C3**4 + 657*C2**4)*rho1**4
-+ (-2988*C3**4 - 5760*C3**2 + 4536*C2**6 + 2430*C3**4*C2**2 - 7168 + 18432*C2**2
-   - 15840*C2**4 + 324*C3**6 + 13320*C3**2*C2**2 - 7290*C3**2*C2**4)*rho1**2
-+ (9*C2**4 - 18*C3**2*C2**2 - 24*C2**2 + 9*C3**4 + 12*C3**2 + 16)
-  *(36*C2**2 - 32 - 9*C3**2)**2
-"""
-
+S_P_TEXT = _T["S_P"]["polynomial"]
+#: eq. (11): pi_Q(S_P) for l2 = l3 = 3, a = b = 1
+EQ11_TEXT = _T["eq11"]["polynomial"]
 #: S_C, section IV.E, for the paper's geometry ("with phi != pi")
-S_C_TEXT = """
-4*y**4 + 36*s*y**3 + (32*x**2 + 35*c**2 + 108 + 184*x*c)*y**2
-- 6*s*(c**2 - 18 + 14*x*c + 40*x**2)*y + (c + 4*x + 3)*(c + 4*x - 3)*(c - 2*x)**2
-"""
-
+S_C_TEXT = _T["S_C"]["polynomial"]
 #: pi_W(S_s), section IV.C: numerators of the four equations (the paper divides
 #: the last two by cos(phi) + 1, a tan-half artefact, positive for phi != pi)
-PI_W_SS_TEXTS = ("y - 3", "y + 3", "2*(c - 3 + x)", "2*(c + 3 + x)")
+PI_W_SS_TEXTS = tuple(_T["pi_W_S_s"]["polynomials"])
+del _T
 
 
 def parse_poly(text: str, ctx, params: dict | None = None):
@@ -105,53 +110,6 @@ class Check:
         return f"{tag}  {self.name} ({self.source}): {self.detail}"
 
 
-def ratio(p, q):
-    """The non-zero rational ``k`` with ``p == k * q`` exactly, or None.
-
-    ``k = 0`` is refused: a zero polynomial is not the paper's version of a
-    non-zero one (two zero polynomials give ``k = 1``).
-    """
-    if q.is_zero():
-        return flint.fmpq(1) if p.is_zero() else None
-    if p.is_zero():
-        return None
-    k = p.leading_coefficient() / q.leading_coefficient()
-    return k if (p - q * k).is_zero() else None
-
-
-def match_both_ways(printed, derived):
-    """Pair every printed polynomial with a distinct derived one, and every derived
-    one with a distinct printed one, each pair equal up to a rational factor.
-
-    The two lists are compared as multisets: a bijection is searched (augmenting
-    paths, the lists are short), so a printed equation written twice cannot
-    stand for two derived ones, nor a derived one be left out. Returns the
-    index of the derived match of each printed polynomial, or None when no
-    bijection exists (the lists differ in length, or a polynomial of either has
-    no partner of its own).
-    """
-    if len(printed) != len(derived):
-        return None
-    fits = [[j for j, d in enumerate(derived) if ratio(p, d) is not None] for p in printed]
-    owner = [None] * len(derived)      # printed index matched to each derived one
-
-    def augment(i, seen):
-        for j in fits[i]:
-            if j not in seen:
-                seen.add(j)
-                if owner[j] is None or augment(owner[j], seen):
-                    owner[j] = i
-                    return True
-        return False
-
-    if not all(augment(i, set()) for i in range(len(printed))):
-        return None
-    match = [None] * len(printed)
-    for j, i in enumerate(owner):
-        match[i] = j
-    return match
-
-
 def _ctx(names):
     return ring(names)
 
@@ -180,52 +138,72 @@ def _eq11_in_joint(geom, text=EQ11_TEXT):
     return out
 
 
+#: the claims of the shipped file behind each check of :func:`verify_paper`
+PAPER_CHECKS = ("S_P", "S_P_mode_free", "S_s", "det_A_is_minus_df_dphi", "eq11", "S_C",
+                "pi_W_S_s")
+
+
+def _overrides() -> dict:
+    """The module's transcriptions, as they are now, in place of the file's."""
+    return {"S_P": {"polynomial": S_P_TEXT}, "eq11": {"polynomial": EQ11_TEXT},
+            "S_C": {"polynomial": S_C_TEXT},
+            "pi_W_S_s": {"polynomials": list(PI_W_SS_TEXTS)}}
+
+
 def verify_paper(geom=None) -> list[Check]:
     """Exact checks of the paper's polynomials and docs/model.md facts 1-3.
+
+    The claims of ``certify/claim_files/rpr2prr.toml`` named in :data:`PAPER_CHECKS`
+    are checked (:func:`certify.claims.verify_claims`) against the derivation
+    of the ``rpr2prr`` mechanism with this geometry, each reported as one
+    :class:`Check`; fact 3 (the workspace discriminant is
+    ``const (1+T^2)^k S_P^2 S_C``) is checked on :mod:`certify.algebra`'s own
+    derivation, an independent one.
 
     Parameters
     ----------
     geom : octree.Geometry, optional
         Rational geometry (the paper's by default). The transcriptions of
-        eq. (11), S_C and pi_W(S_s) hold for the paper's geometry only and are
-        reported as not applicable ("SKIP") for another.
+        eq. (11), S_C and pi_W(S_s) hold for the paper's geometry only (the
+        claims say so with ``stated_for``) and are reported as not applicable
+        ("SKIP") for another.
 
     Returns
     -------
     list of Check
     """
+    from .mechanism import load
     geom = geom or Geometry()
-    paper = _is_paper(geom)
-    l2, l3, a, b = (to_fmpq(v) for v in geom.as_fractions())
+    l2, l3, a, b = geom.as_fractions()
+    mech = load(CLAIMS).with_params({"l2": l2, "l3": l3, "a": a, "b": b})
+    res = {r.id: r for r in verify_claims(mech, CLAIMS, select=PAPER_CHECKS,
+                                          overrides=_overrides())}
     checks = []
-    RT = _ctx(TRIG_VARS)
-    Rt = _ctx(TAN_VARS)
-    x, y, c, s = RT.gens()
-    wp = workspace_polynomials(geom)
 
     # fact 1: det A is proportional to S_P and free of the joint variables
-    det_a, det_b, RJ = jacobians(geom)
-    joint_free = all(m[4:] == (0,) * 5 for m in det_a.monoms())
-    sp_paper = parse_poly(S_P_TEXT, RT, {"a": a, "b": b})
-    k = ratio(wp.det_a, sp_paper)
+    sp, free = res["S_P"], res["S_P_mode_free"]
+    k = _inverse(sp.evidence.get("constant"))
     checks.append(Check("det A = k * S_P", "IV.B, model fact 1",
-                        joint_free and k is not None,
-                        f"k = {k}, no joint variable in det A: {joint_free}"))
+                        bool(sp.verdict and free.verdict),
+                        f"k = {k}, no joint variable in det A: {bool(free.verdict)}"))
 
     # det B and S_s
-    xs = RJ.gens()
-    rho1, C2, S3 = xs[4], xs[6], xs[8]
-    kb = ratio(det_b, rho1 * C2 * S3)
+    sb = res["S_s"]
+    kb = sb.evidence.get("constant")
     checks.append(Check("det B = k * rho1 cos(alpha2) sin(alpha3)", "IV.B, S_s",
-                        kb is not None, f"k = {kb} (paper: l2 l3 = {l2 * l3} up to sign)"))
+                        sb.verdict is True,
+                        f"k = {_inverse(kb)} (paper: l2 l3 = {to_fmpq(l2) * to_fmpq(l3)} "
+                        "up to sign)"))
 
     # det A = -f'(phi) at the pose's own angle (docs/model.md fact 6: dkp_in_aspect = dkp / 2)
-    fprime = 2 * (x - a * c) * (a + b) * s - 2 * (y - a * s) * a * c
     checks.append(Check("det A = -df/dphi on the DKP circle", "eq. (10); our lemma",
-                        (wp.det_a + fprime).is_zero(),
+                        res["det_A_is_minus_df_dphi"].verdict is True,
                         "so DKP solutions alternate in det A sign: dkp_in_aspect = dkp/2"))
 
     # fact 3: the workspace discriminant factors as const (1+T^2)^k S_P^2 S_C
+    # (on certify.algebra's dedicated derivation, independent of the claims')
+    wp = workspace_polynomials(geom)
+    Rt = _ctx(TAN_VARS)
     x_, y_, T = Rt.gens()
     rebuilt = wp.const * (1 + T * T) ** wp.power * wp.sp_tan ** 2 * wp.sc_tan
     fac = wp.disc_tan.factor()
@@ -236,41 +214,42 @@ def verify_paper(geom=None) -> list[Check]:
                         f"(total degree, multiplicity) {shape}"))
 
     # fact 2: eq. (11) is the DKP discriminant in joint coordinates
-    jd, _ = joint_discriminant(geom)
-    if paper:
-        e11 = _eq11_in_joint(geom)
-        k11 = None if e11 is None else ratio(jd, e11)
-        checks.append(Check("eq. (11) = k * disc_t(DKP quartic)", "eq. (11), model fact 2",
-                            k11 is not None, f"k = {k11}"))
-    else:
+    e = res["eq11"]
+    if e.status == "not applicable":
         checks.append(Check("eq. (11) = k * disc_t(DKP quartic)", "eq. (11), model fact 2",
                             None, "eq. (11) is printed for l2 = l3 = 3, a = b = 1 only"))
+    else:
+        checks.append(Check("eq. (11) = k * disc_t(DKP quartic)", "eq. (11), model fact 2",
+                            e.verdict is True,
+                            f"k = {_inverse(e.evidence.get('constant'))}; {e.detail}"))
 
     # S_C of section IV.E against the derived one, in tan-half form
-    if paper:
-        sc_num, _ = trig_to_tan(parse_poly(S_C_TEXT, RT), RT, Rt)
-        sc_num, _ = strip_factor(sc_num, 1 + T * T)
-        ksc = ratio(sc_num, wp.sc_tan)
-        checks.append(Check("S_C (IV.E) = k * derived S_C", "IV.E, model fact 3",
-                            ksc is not None, f"k = {ksc}, degree {wp.sc_tan.total_degree()}"))
-    else:
+    e = res["S_C"]
+    if e.status == "not applicable":
         checks.append(Check("S_C (IV.E) = k * derived S_C", "IV.E", None,
                             "printed for the paper's geometry only; derived S_C used"))
+    else:
+        checks.append(Check("S_C (IV.E) = k * derived S_C", "IV.E, model fact 3",
+                            e.verdict is True,
+                            f"k = {_inverse(e.evidence.get('constant'))}; {e.detail}"))
 
     # pi_W(S_s): the workspace image of cos(alpha2) = 0 and sin(alpha3) = 0
-    derived = [y - l2, y + l2, x + b * c - l3, x + b * c + l3]
-    if paper:
-        printed = [parse_poly(t, RT) for t in PI_W_SS_TEXTS]
-        match = match_both_ways(printed, derived)
-        checks.append(Check("pi_W(S_s) = {y = +-l2, x + b cos(phi) = +-l3}", "IV.C",
-                            match is not None,
-                            f"{len(printed)} printed, {len(derived)} derived, one to one: "
-                            f"{match is not None}; the paper leaves out rho1 = 0 "
-                            "(x = a cos phi, y = a sin phi), a curve, not a surface, "
-                            "of the workspace"))
-    else:
+    e = res["pi_W_S_s"]
+    if e.status == "not applicable":
         checks.append(Check("pi_W(S_s)", "IV.C", None, "printed for the paper's geometry only"))
+    else:
+        checks.append(Check("pi_W(S_s) = {y = +-l2, x + b cos(phi) = +-l3}", "IV.C",
+                            e.verdict is True,
+                            e.detail))
     return checks
+
+
+def _inverse(k):
+    """derived / printed from the claims' printed / derived constant (text)."""
+    if k is None:
+        return None
+    q = flint.fmpq(*map(int, k.split("/"))) if "/" in k else flint.fmpq(int(k))
+    return 1 / q
 
 
 def checks_json(checks) -> list[dict]:
