@@ -34,8 +34,10 @@ A system the derivation cannot reduce raises :class:`InputError` naming the step
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 from functools import lru_cache
 
 import flint
@@ -525,10 +527,77 @@ def _reductions(m: Mechanism, legs) -> tuple:
     return tuple(out)
 
 
+#: boxes the proof that a leg can never close may split its domain into
+#: (a sum of squares plus a positive constant is proved on the first box)
+UNASSEMBLABLE_BOXES = 64
+
+
+def _enclose_leg(f, m: Mechanism, box: dict):
+    """An enclosure of the polynomial ``f`` over a box of the mechanism's
+    variables (``{name: Interval}``; an angle's ``cos_v, sin_v`` from its
+    interval), term by term with ``pown`` (even powers never dip below 0)."""
+    from .interval import Interval, cos, pown, sin
+    vals = {}
+    for v in m.variables:
+        if v.is_angle:
+            vals[cos_name(v.name)] = cos(box[v.name])
+            vals[sin_name(v.name)] = sin(box[v.name])
+        else:
+            vals[v.name] = box[v.name]
+    names = f.context().names()
+    total = Interval(0)
+    for mono, cf in f.terms():
+        t = Interval(Fraction(int(cf.p), int(cf.q)))
+        for n, e in zip(names, mono):
+            if e:
+                t = t * pown(vals[n], int(e))
+        total = total + t
+    return total
+
+
+def unassemblable(m: Mechanism) -> tuple | None:
+    """``(leg, boxes)`` of a constraint equation proved non-zero for every
+    pose and joint value of the domain (the mechanism can never be assembled),
+    or None when no such proof is found within :data:`UNASSEMBLABLE_BOXES`
+    boxes per leg (which proves nothing: the maps then say what they find).
+
+    The domain is the maps' own: each length's ``[lo, hi]``, each angle's
+    ``[-pi, pi]`` (enclosed outwards). Boxes are bisected on their widest
+    variable, relative to its domain.
+
+    >>> from certify.mechanism import load
+    >>> unassemblable(load("3rpr")) is None
+    True
+    """
+    from .interval import Interval
+    whole = {}
+    for v in m.variables:
+        lo, hi = m.domain(v.name)
+        whole[v.name] = Interval(-math.pi, math.pi) if v.is_angle else Interval(lo, hi)
+    for (leg, _), f in zip(m.equations, m.polynomials):
+        stack, used = [whole], 0
+        while stack and used < UNASSEMBLABLE_BOXES:
+            box = stack.pop()
+            used += 1
+            if 0 in _enclose_leg(f, m, box):
+                name = max(box, key=lambda k: box[k].width() / whole[k].width())
+                a, b = box[name].lo, box[name].hi
+                c = 0.5 * a + 0.5 * b
+                stack += [{**box, name: Interval(a, c)}, {**box, name: Interval(c, b)}]
+        if not stack:
+            return leg, used
+    return None
+
+
 @lru_cache(maxsize=32)
 def derive(m: Mechanism) -> Derivation:
     """Derive a mechanism's Jacobians, legs, modes and DKP reduction (module notes)."""
     t0 = time.perf_counter()
+    bad = unassemblable(m)
+    if bad is not None:
+        raise InputError(f"{m.name}: equation {bad[0]} is proved non-zero at every pose "
+                         f"and joint value of the domain (interval bounds on {bad[1]} "
+                         "box(es)): the mechanism can never be assembled")
     F = m.polynomials
     A = [[diff(f, m, v.name) for v in m.pose] for f in F]
     B = [[diff(f, m, v.name) for v in m.joints] for f in F]

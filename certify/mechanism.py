@@ -9,7 +9,7 @@ the built-ins of :mod:`certify.mechanisms`):
     description = "3-RPR of Innocenti and Parenti-Castelli (1992)"
     [params]                       # rational defaults, written exactly
     A2x = "15.91"
-    d1 = "17.04"
+    d1 = { value = "17.04", kind = "length" }   # a length: must be positive
     [derived]                      # constants computed from params (exact if rational)
     p3x = "(d1^2 + d3^2 - d2^2) / (2*d1)"
     [pose]                         # x, y [, phi]; lengths need a domain
@@ -461,6 +461,9 @@ class Mechanism:
     derived: tuple
     equations: tuple
     source: str = ""
+    #: the params that are lengths (``{ value = "...", kind = "length" }``):
+    #: each must be positive, checked like the RPR-2PRR's ``--geometry``
+    lengths: tuple = ()
 
     # ---- construction ----
     @classmethod
@@ -478,7 +481,18 @@ class Mechanism:
         name = data.get("name")
         if not isinstance(name, str) or not name.strip():
             raise InputError(f"{where}: give the mechanism a name (name = \"...\")")
-        params = tuple((str(k), exact_number(v)) for k, v in data.get("params", {}).items())
+        params, lengths = [], []
+        for k, v in data.get("params", {}).items():
+            if isinstance(v, dict):
+                extra = set(v) - {"value", "kind"}
+                if extra or "value" not in v or v.get("kind", "real") not in ("real", "length"):
+                    raise InputError(f"{where}: parameter {k} is a value or a table "
+                                     "{ value = \"...\", kind = \"length\" | \"real\" }")
+                if v.get("kind") == "length":
+                    lengths.append(str(k))
+                v = v["value"]
+            params.append((str(k), exact_number(v)))
+        params = tuple(params)
         derived = tuple((str(k), str(v)) for k, v in data.get("derived", {}).items())
         pose = tuple(_variable(k, v, f"{where}: pose variable")
                      for k, v in data.get("pose", {}).items())
@@ -490,7 +504,8 @@ class Mechanism:
                              "[equations] leg1 = \"...\"")
         m = cls(name=name.strip(), description=str(data.get("description", "")),
                 pose=pose, joints=joints, params=params, derived=derived,
-                equations=tuple((str(k), str(v)) for k, v in eqs.items()), source=source)
+                equations=tuple((str(k), str(v)) for k, v in eqs.items()), source=source,
+                lengths=tuple(lengths))
         m._check()
         return m
 
@@ -523,6 +538,11 @@ class Mechanism:
         for v in self.joints:
             if not v.is_angle and v.domain is None:
                 raise InputError(f"{where}: joint {v.name} is a length and needs a domain")
+        values = dict(self.params)
+        for k in self.lengths:
+            if values[k] <= 0:
+                raise InputError(f"{where}: parameter {k}={float(values[k]):g} is a length; "
+                                 "give a positive value")
         # parse everything once, so that errors come before any computation
         _ = self.polynomials
         for v in self.pose + self.joints:

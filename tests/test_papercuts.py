@@ -49,3 +49,48 @@ def test_label_codes_validated_on_load(tmp_path, capsys):
     assert main(["regions", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no labels" in err[0] and "99" in err[0]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["map", "joint", "--mechanism", "3rpr", "--param", "d1=-5", "--slice", "rho1=17"],
+     "d1=-5 is a length"),
+    (["map", "joint", "--mechanism", "fivebar", "--param", "l1=0"], "l1=0 is a length"),
+    (["derive", "--mechanism", "rpr2prr", "--param", "a=-1"], "a=-1 is a length"),
+])
+def test_length_parameters_must_be_positive(argv, words, capsys):
+    """Every length parameter is checked like the RPR-2PRR's --geometry: one line,
+    status 2, before any computation."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0]
+
+
+def test_an_unassemblable_mechanism_is_refused(tmp_path, capsys):
+    """A leg that can never close (a sum of squares plus a constant) is refused by
+    udom derive and by a map, in one line, status 2 (it derived silently, and
+    udom cusps searched it for 300 s)."""
+    from certify.mechanism import builtin_path
+    text = builtin_path("3rpr").read_text()
+    bad = text.replace('leg1 = "x^2 + y^2 - rho1^2"', 'leg1 = "x^2 + y^2 + rho1^2 + 1"')
+    assert bad != text
+    p = tmp_path / "bad.toml"
+    p.write_text(bad)
+    for argv in (["derive", "--mechanism", str(p)],
+                 ["map", "joint", "--mechanism", str(p), "--slice", "rho1=17", "--depth", "3"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "leg1 is proved non-zero" in err[0], err
+
+
+@pytest.mark.parametrize("name", ["rpr2prr", "3rpr", "fivebar", "tests/data/3prr.toml",
+                                  "tests/data/3prr_long.toml"])
+def test_no_assemblable_mechanism_is_refused(name):
+    """The proof that a leg cannot close finds nothing on a mechanism that closes
+    (each of these has real assembly modes: its maps find them)."""
+    from pathlib import Path
+
+    from certify.derive import unassemblable
+    from certify.mechanism import load
+    root = Path(__file__).resolve().parent.parent
+    m = load(str(root / name) if name.endswith(".toml") else name)
+    assert unassemblable(m) is None
