@@ -48,6 +48,7 @@ same design always has the same key, also when a grid is refined on resume
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import shutil
@@ -477,9 +478,13 @@ def _connect(client, scheduler, workers, stack):
     n = workers or os.cpu_count() or 1
     # one thread per worker: the kernels hold the GIL in places (flint, the
     # Python of the search), so processes, not threads, scale; the dashboard on
-    # any free port (8787 may be taken on a shared machine)
+    # any free port (8787 may be taken on a shared machine); the cluster's logs
+    # at ERROR only: its WARNING at shutdown ("Worker process still alive after
+    # 4 s, killing": a worker busy in a kernel when the run ends) reached the
+    # user's terminal or pipe, though every result is already written
     cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1,
-                                               processes=True, dashboard_address=":0"))
+                                               processes=True, dashboard_address=":0",
+                                               silence_logs=logging.ERROR))
     return stack.enter_context(Client(cluster))
 
 

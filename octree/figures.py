@@ -32,14 +32,13 @@ from certify.paper import verify_paper
 from .domains import analyze_map
 from .loop import lift_loop
 from .model import ik
-from .plot import (CUSP, LINES, SCHEME, label_meanings, aspect_meaning, colour, draw_boxes,
-                   draw_map, figure, halo, legend_under, line_handle, map_handles,
+from .plot import (CUSP, LINES, SCHEME, aspect_meaning, axis_label, colour, draw_boxes,
+                   draw_map, figure, halo, label_meanings, legend_under, line_handle, map_handles,
                    mark_modes, mark_serial_joint, patch, plot_loop, plot_trajectory, save,
                    slice_words)
 from .refine import refine
 from .regions import label_regions, q_aspects, w_aspects
 from .report import region_counts
-from .spaces import UNITS
 from .subdivision import build_map
 from .trajectory import FIG10_PATH, analyze_trajectory
 
@@ -497,8 +496,8 @@ def _slices_3d(ax, m, axis, value, title):
     r = m.region
     ax.set_xlim(r.lo[other[0]], r.hi[other[0]])
     ax.set_ylim(r.lo[other[1]], r.hi[other[1]])
-    ax.set_xlabel(f"{r.axes[other[0]]} [{UNITS[r.axes[other[0]]]}]")
-    ax.set_ylabel(f"{r.axes[other[1]]} [{UNITS[r.axes[other[1]]]}]")
+    ax.set_xlabel(axis_label(r, other[0]))
+    ax.set_ylabel(axis_label(r, other[1]))
     ax.set_title(title, fontsize=9)
 
 
@@ -528,9 +527,9 @@ def _box3d(ax, m):
     ax.set_xlim(r.lo[0], r.hi[0])
     ax.set_ylim(r.lo[1], r.hi[1])
     ax.set_zlim(r.lo[2], r.hi[2])
-    ax.set_xlabel(r.axes[0])
-    ax.set_ylabel(r.axes[1])
-    ax.set_zlabel(r.axes[2])
+    ax.set_xlabel(axis_label(r, 0))
+    ax.set_ylabel(axis_label(r, 1))
+    ax.set_zlabel(axis_label(r, 2))
 
 
 def fig_3d(depth=10, geom=None, depth_3d=None, grid=64):

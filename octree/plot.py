@@ -213,7 +213,11 @@ def legend_under(ax, handles, ncol=2, offset=0.11, right=False) -> None:
     hs = list(seen.values())
     where = (dict(loc="upper left", bbox_to_anchor=(1.04, 1.0), ncol=1) if right else
              dict(loc="upper center", bbox_to_anchor=(0.5, -offset), ncol=ncol))
-    ax.add_artist(Legend(ax, hs, list(seen), fontsize=8, frameon=False, **where))
+    leg = Legend(ax, hs, list(seen), fontsize=8, frameon=False, **where)
+    # outside the axes: the layout leaves it out (it would squeeze the axes to
+    # nothing) and the saved picture grows to hold it (:func:`save`)
+    leg.set_in_layout(False)
+    ax.add_artist(leg)
 
 
 def halo(lw=1.6):
@@ -264,12 +268,17 @@ def map_handles(m: Map, describe=None) -> list:
 def mark_serial_joint(ax, rho_lo=0.0, lw=2.4, alpha3=(-math.pi, 0.0, math.pi)) -> list:
     """The RPR-2PRR's serial singularities in a joint slice (rho1, alpha3):
     ``sin alpha3 = 0`` (the values ``alpha3`` shown) and ``rho1 = 0``, drawn on
-    top and not clipped, so that those on the axes' edges are seen."""
-    kw = dict(color=LINES["serial"], lw=lw, zorder=6, clip_on=False, solid_capstyle="butt")
-    for v in alpha3:
-        ax.axhline(v, **kw)
+    top and clipped to the axes grown by 2 %, so that those on the axes' edges
+    are seen whole while those outside a zoom's view are not drawn at all (not
+    clipping them drew them across the figure and broke its layout)."""
+    from matplotlib.transforms import Bbox, TransformedBbox
+    kw = dict(color=LINES["serial"], lw=lw, zorder=6, solid_capstyle="butt")
+    grown = TransformedBbox(Bbox([[-0.02, -0.02], [1.02, 1.02]]), ax.transAxes)
+    lines = [ax.axhline(v, **kw) for v in alpha3]
     if rho_lo <= 0.0:
-        ax.axvline(0.0, **kw)
+        lines.append(ax.axvline(0.0, **kw))
+    for line in lines:
+        line.set_clip_box(grown)
     return [line_handle(LINES["serial"], "serial: sin(alpha3) = 0, rho1 = 0", lw=lw)]
 
 
@@ -283,7 +292,8 @@ def mark_modes(ax, alpha2: float) -> None:
                     annotation_clip=False)
 
 
-def _axis_label(r, k):
+def axis_label(r, k):
+    """``"x [length]"``, ``"phi [rad]"``: axis ``k`` of a region with its unit."""
     return f"{r.axes[k]} [{UNITS.get(r.axes[k], 'rad' if r.periodic[k] else 'length')}]"
 
 
@@ -323,8 +333,8 @@ def draw_map(ax, m: Map, regions=None, legend=True, alpha=1.0, legend_below=Fals
     draw_boxes(ax, lo, hi, leaf_meanings(m, describe), alpha)
     ax.set_xlim(r.lo[0], r.hi[0])
     ax.set_ylim(r.lo[1], r.hi[1])
-    ax.set_xlabel(_axis_label(r, 0))
-    ax.set_ylabel(_axis_label(r, 1))
+    ax.set_xlabel(axis_label(r, 0))
+    ax.set_ylabel(axis_label(r, 1))
     if regions:
         total = np.prod(r.hi - r.lo)
         for reg in regions:
@@ -358,7 +368,8 @@ def save(fig, path) -> None:
     """Save a figure (legends outside the axes included) and close it."""
     import matplotlib.pyplot as plt
     from matplotlib.legend import Legend
-    fig.tight_layout()
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     # legends drawn outside the axes are not in the tight box unless named
     extra = [a for ax in fig.axes for a in ax.artists if isinstance(a, Legend)]
     extra += list(fig.legends) + list(fig.texts) + [t for ax in fig.axes for t in ax.texts]

@@ -283,3 +283,28 @@ def test_no_progress_bar_into_a_pipe(client, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sys, "stderr", err)
     run_atlas(spec, tmp_path / "q.parquet", client=client, quiet=False)
     assert "design" in err.getvalue()
+
+
+def test_the_local_cluster_logs_errors_only(monkeypatch):
+    """The local cluster's shutdown warnings ("Worker process still alive ...
+    killing") stay out of the user's terminal or pipe: the cluster is made
+    with its logs at ERROR."""
+    import contextlib
+    import logging
+    made = {}
+
+    class Fake:
+        def __init__(self, **kw):
+            made.update(kw)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(distributed, "LocalCluster", Fake)
+    monkeypatch.setattr(distributed, "Client", lambda cluster: Fake())
+    with contextlib.ExitStack() as stack:
+        atlas._connect(None, None, 1, stack)
+    assert made["silence_logs"] >= logging.ERROR and made["n_workers"] == 1

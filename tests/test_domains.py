@@ -87,8 +87,13 @@ def test_fig10_path_analysis_is_consistent(analysis):
             assert any(np.isclose(-deg, v) for v in mirror)
 
 
-def test_loop_around_a_cusp_changes_assembly_mode():
-    out = lift_loop("alpha2=asin(1/6)")
+@pytest.fixture(scope="module")
+def paper_loop():
+    return lift_loop("alpha2=asin(1/6)")
+
+
+def test_loop_around_a_cusp_changes_assembly_mode(paper_loop):
+    out = paper_loop
     assert out["certified"] and out["assembly_mode_changed"] and out["encircled_cusps"]
     q0 = np.array([out["joint_start"]])
     s3 = int(np.sign(q0[0, 2]))
@@ -99,6 +104,22 @@ def test_loop_around_a_cusp_changes_assembly_mode():
     p = out["path"]
     X = np.column_stack([p["x"], np.full(len(p["x"]), out["start_pose"][1]), p["phi"]])
     assert set(np.sign(det_a(X))) == {out["det_a_sign"]}
+
+
+def test_loop_figure_draws_without_a_warning(paper_loop, tmp_path):
+    """The 2 x 2 loop figure: no Matplotlib warning ("Tight layout not applied"
+    came from serial lines drawn unclipped far outside a zoom), and its
+    suptitle sits on the axes (no blank band under it)."""
+    import warnings
+
+    from octree.plot import plot_loop, save
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)     # Matplotlib's warnings
+        fig = plot_loop(paper_loop, None, depth=6)
+        save(fig, tmp_path / "loop.png")      # the layout is made here
+    # laid out: the axes reach up to the suptitle (matplotlib's default, where
+    # the layout gave up, stops them at 0.88 of the height)
+    assert max(ax.get_position().y1 for ax in fig.axes) > 0.92
 
 
 def test_loop_around_no_cusp_returns():
