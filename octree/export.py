@@ -29,8 +29,9 @@ EXTRA = "viz"
 NOT_CERTIFIED = -2
 
 
-def require(module: str, what: str):
-    """Import an optional module, or refuse in one line naming the extra.
+def require(module: str, what: str, extra: str = EXTRA):
+    """Import an optional module, or refuse in one line naming the extra
+    (``viz`` by default; ``atlas`` for Dask and pyarrow).
 
     Raises
     ------
@@ -42,7 +43,7 @@ def require(module: str, what: str):
         return importlib.import_module(module)
     except ImportError:
         raise InputError(f"{what} needs {module.split('.')[0]}, an optional extra: "
-                         f'pip install "udom[{EXTRA}]"') from None
+                         f'pip install "udom[{extra}]"') from None
 
 
 def _corners(m: Map):

@@ -94,3 +94,15 @@ def test_no_assemblable_mechanism_is_refused(name):
     root = Path(__file__).resolve().parent.parent
     m = load(str(root / name) if name.endswith(".toml") else name)
     assert unassemblable(m) is None
+
+
+@pytest.mark.parametrize("missing", ["distributed", "pyarrow"])
+def test_atlas_without_its_extra_says_so(missing, tmp_path, monkeypatch, capsys):
+    """Dask and pyarrow are the [atlas] extra: without them udom atlas refuses in
+    one line naming it, before any work."""
+    import sys
+    monkeypatch.setitem(sys.modules, missing, None)     # import now fails
+    argv = ["atlas", "--vary", "a=1:2:3", "-o", str(tmp_path / "a.parquet")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"needs {missing}" in err[0] and "udom[atlas]" in err[0]

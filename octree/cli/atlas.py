@@ -11,6 +11,7 @@ from certify.mechanism import DEFAULT, load, parse_params
 
 from ..atlas import (DEFAULT_DEPTH, AtlasSpec, is_paper_robot, parse_vary, plot_atlas,
                      run_atlas)
+from ..export import require
 from .outputs import PLOT_FILE
 
 
@@ -70,6 +71,8 @@ def add_parser(sub) -> None:
 def spec_from_args(args) -> AtlasSpec:
     """Check every input of ``udom atlas`` and build its :class:`AtlasSpec`
     (before any cluster starts: bad input costs nothing)."""
+    for module in ("distributed", "pyarrow"):     # the [atlas] extra, first of all
+        require(module, "udom atlas", "atlas")
     fixed = parse_params(args.param)
     base = load(args.mechanism or DEFAULT).with_params(fixed)
     axes = parse_vary(args.vary, base, fixed)
