@@ -42,7 +42,11 @@ dF_i/dq_i vanishes). Their relations:
 
 * ``equal``: the claimed polynomial is a non-zero constant times the derived
   one (``constant = "k"`` fixes the constant);
-* ``same_zero_set``: the same squarefree part up to a constant;
+* ``same_zero_set``: the same squarefree part up to a constant (TRUE: the
+  same complex zero set, hence the same real one); when the squarefree parts
+  differ the verdict is FALSE only with a real witness (a real zero of one
+  off the other), else UNDECIDED: different complex zero sets can have the
+  same real points;
 * ``divides``: the claimed polynomial divides the derived one (a factor);
 * ``factorisation``: ``factors = [["text", multiplicity], ...]`` whose product
   is the derived polynomial up to a constant (or ``constant``);
@@ -58,7 +62,11 @@ discriminant in all three joints is too large; at rho1 = 17 it is not).
 
 Count kinds: ``max_assembly_modes`` (``value``; ``relation = "at_most"``, the
 default, or ``"equal"`` with a ``point`` where ``value`` real solutions are
-certified), ``dkp_count`` (``point``, ``value``, optional ``det_a_positive``
+certified; ``scope = "every"``, the default: at every joint point, or
+``"finite"``: at every joint point where the real solutions are finitely
+many, the literature's assembly modes. The degree bound is proved for
+``finite`` only (:func:`_bound`): a ``scope = "every"`` claim is never TRUE
+from it), ``dkp_count`` (``point``, ``value``, optional ``det_a_positive``
 and ``det_a_negative``), ``working_modes`` (``value``) and ``cusps``
 (``value``; ``slice = "rho1=17"`` for a 3-DOF mechanism, none for a 2-DOF
 one). A joint ``point`` gives each joint exactly: a length as a rational
@@ -87,6 +95,8 @@ derived ``q`` is not constant), checkable with :class:`fractions.Fraction`; a
 factor of one squarefree part that does not divide the other and, when one is
 found, a rational line on which that factor has a real root (a rational
 interval where it changes sign) at which the other polynomial does not vanish.
+A ``same_zero_set`` without such a line is UNDECIDED. A count that fails
+has a joint point with more certified solutions, or a proved bound below it.
 Counts come from the certified functions of the package:
 :class:`certify.generic_exact.ExactMechanism` (exact real-root isolation of
 the reduced polynomial at a rational joint point, each root taken back to a
@@ -122,11 +132,15 @@ POLY_RELATIONS = ("equal", "same_zero_set", "divides", "factorisation", "degree"
 _COMMON = {"id", "source", "kind", "relation", "note", "stated_for"}
 _POLY_KEYS = _COMMON | {"polynomial", "polynomials", "factors", "constant", "value",
                         "variable", "variables", "fixed", "form"}
-_COUNT_KEYS = {"max_assembly_modes": _COMMON | {"value", "point"},
+_COUNT_KEYS = {"max_assembly_modes": _COMMON | {"value", "point", "scope"},
                "dkp_count": _COMMON | {"value", "point", "det_a_positive", "det_a_negative"},
                "working_modes": _COMMON | {"value"},
                "cusps": _COMMON | {"value", "slice"}}
 _TAN = re.compile(r"^\s*tan\(\s*([A-Za-z_][A-Za-z_0-9]*)\s*/\s*2\s*\)\s*$")
+#: what a ``max_assembly_modes`` claim is about: ``every`` joint point (the
+#: default, the strict reading), or every joint point where the real DKP
+#: solutions are ``finite`` in number (assembly modes as isolated solutions)
+SCOPES = ("every", "finite")
 #: a discriminant in t of a 3-DOF mechanism with more than two free joints is
 #: computed only below this many coefficient terms (certify.derive does the same)
 DISC_TERMS_MAX = 40
@@ -788,6 +802,10 @@ def _claim(m, alg, raw, what) -> Claim:
         for key in ("det_a_positive", "det_a_negative"):
             if key in raw:
                 _int(raw[key], f"{what}: {key}")
+        if kind == "max_assembly_modes" and raw.get("scope", "every") not in SCOPES:
+            raise InputError(f"{what}: scope must be \"every\" (every joint point) or "
+                             f"\"finite\" (every joint point with finitely many real "
+                             f"solutions), got {raw.get('scope')!r}")
         if kind == "cusps":
             from .triple import parse_slice
             try:
@@ -1090,41 +1108,134 @@ def _check_poly(c: Claim, der: Derived):
         if ev:
             break
     f = ev.get("factor", {})
+    if "witness" not in ev:
+        # different complex zero sets need not differ over the reals (x^2 + y^2
+        # and x^2 + 2 y^2 both vanish at the origin only): without a real
+        # witness nothing is proved
+        return None, (f"the squarefree parts differ (a factor of the {f.get('of')} "
+                      f"polynomial, {_short(f.get('factor', ''), 60)}, does not divide the "
+                      "other), so the complex zero sets differ; no real point of one zero "
+                      "set off the other was found: the real zero sets are not "
+                      "compared"), ev, p, q
     return False, (f"the squarefree parts differ: a factor of the {f.get('of')} polynomial, "
                    f"{_short(f.get('factor', ''), 60)}, does not divide the other"
-                   + ("; a rational line where it has a real zero and the other does not "
-                      "is in the evidence" if "witness" in ev else
-                      "; no real witness point found (their complex zero sets differ)")), \
-        ev, p, q
+                   + "; a rational line where it has a real zero and the other does not "
+                   "is in the evidence"), ev, p, q
 
 
 def _bound(der: Derived):
-    """``(bound, detail)``: at most this many real DKP solutions at a joint point
-    where the reduced polynomial is not identically zero and its degeneracy
-    factor D does not vanish at its roots (there, distinct solutions have
-    distinct values of the reduced variable).
+    """``(bound, detail, reasons)``: at most ``bound`` real DKP solutions at every
+    joint point where the real solutions are finitely many (``bound`` None:
+    no reduction meets the conditions below; ``reasons`` says why).
 
-    3 DOF: a trigonometric polynomial G of degree d has at most 2d zeros on the
-    circle; in t = tan(phi/2) its numerator has formal degree n after the
-    factors 1 + t^2 and the joint-only factors are divided out, and phi = pi is
-    a zero for every joint point only when G(pi) is the zero polynomial: at
-    most n + [G(pi) = 0] zeros. 2 DOF: the degree in the reduced variable.
-    The smallest bound over the reductions is kept.
+    What is proved, and where (the elimination of certify.derive: the linear
+    equations ``a_i x + b_i y = e_i`` solved by Cramer, ``D = a1 b2 - a2 b1``,
+    ``G = D^2 rest(Nx/D, Ny/D)`` for the remaining equation ``rest``).
+    A reduction counts only when ``rest``'s quadratic part is ``k (x^2 + y^2)``
+    with a rational ``k != 0`` (``definite``) and, 3 DOF, ``D`` involves no
+    joint (so ``D(., q)`` is not identically zero at any joint point ``q``).
+    At a joint point ``q``:
+
+    * if the full ``G(., q)`` (before the joint-only content is divided out)
+      is identically zero, every phi (every y) with ``D != 0`` gives a real
+      solution ``(Nx/D, Ny/D)``: infinitely many, outside the statement; a
+      2-DOF ``D(q) = 0`` with ``G = k (b y + e)^2 = 0`` identically leaves
+      ``rest = 0``: a circle (infinitely many), one point or none;
+    * else every real solution has its reduced value among the real roots of
+      ``G(., q)``. At a root with ``D != 0`` there is exactly one solution; at
+      a root phi0 with ``D(phi0) = 0``, ``G(phi0) = k (Nx^2 + Ny^2) = 0`` forces
+      ``Nx = Ny = 0`` and then ``G'(phi0) = 0`` too (every term of
+      ``G = k (Nx^2 + Ny^2) + D L + D^2 c`` vanishes to second order): a root
+      of multiplicity >= 2 carrying at most 2 solutions (a line meets the
+      circle ``rest = 0`` twice; a rank-0 linear system there gives a circle,
+      infinitely many, or at most one point). So the finite count is at most
+      the number of real roots with multiplicity: the degree ``n`` of the
+      reduced polynomial in t = tan(phi/2) (or in x, y), the joint-only
+      content not vanishing (where it vanishes the full ``G`` is zero:
+      the first case).
+    * 3 DOF, phi = pi (t = infinity): when ``G(pi)`` is not the zero
+      polynomial, a root at pi lowers the degree in t by its multiplicity:
+      still ``n`` in all. When ``G(pi) = 0`` for every joint point
+      (``extra``), phi = pi adds its solutions: 1 where ``D(pi) != 0``, at
+      most 2 where ``D(pi) = 0`` (the line of the rank-1 system).
+
+    Not proved here: that no joint point has infinitely many solutions (an
+    architecture or joint point with a curve of solutions, such as the
+    five-bar's coincident distal joints B1 = B2). That needs the common real
+    zeros of the coefficients of ``G``, an elimination this module does not
+    do: an unqualified "at most N at every joint point" is never TRUE from
+    the degree (module ``_check_count``). The smallest bound over the
+    qualifying reductions is kept.
     """
-    out = []
+    from .derive import uses
+    m = der.m
+    jv = [n for v in m.joints for n in ((cos_name(v.name), sin_name(v.name))
+                                         if v.is_angle else (v.name,))]
+    out, reasons = [], []
     for red in der.d.reductions:
-        n = red.degree
-        extra = 0
+        if not red.definite:
+            reasons.append(f"reduction in {red.var}: the remaining equation's quadratic part "
+                           "is not k (x^2 + y^2): solutions where D = 0 are not bounded")
+            continue
+        if m.dof == 3 and uses(red.D, jv):
+            reasons.append(f"reduction in {red.var}: D involves the joints (D may vanish "
+                           "for every phi at some joint point)")
+            continue
+        n, extra = red.degree, 0
         if red.var == "phi":
             R = red.G.context()
-            subs = [R.constant(-1) if nm == "cos_phi" else R.constant(0) if nm == "sin_phi"
-                    else R.gen(i) for i, nm in enumerate(R.names())]
-            extra = 1 if red.G.compose(*subs, ctx=R).is_zero() else 0
+            pi = [R.constant(-1) if nm == "cos_phi" else R.constant(0) if nm == "sin_phi"
+                  else R.gen(i) for i, nm in enumerate(R.names())]
+            if red.G.compose(*pi, ctx=R).is_zero():
+                Dpi = red.D.compose(*pi, ctx=R)
+                extra = 2 if Dpi.is_zero() else 1
         out.append((n + extra, red.var, n, extra))
+    if not out:
+        return None, "no reduction meets the conditions of the bound", reasons
     b, var, n, extra = min(out)
     what = (f"degree {n} in t = tan(phi/2)" if var == "phi" else f"degree {n} in {var}") \
-        + (" plus the root phi = pi of every joint point" if extra else "")
-    return b, what
+        + (f" plus at most {extra} at phi = pi (a root of every joint point)" if extra else "")
+    return b, what, reasons
+
+
+def _content_nonzero(der: Derived, point: dict):
+    """Is the joint-only content divided out of every reduced polynomial non-zero at
+    ``point`` (ring values)? True, False, or None (not decided).
+
+    Where that content vanishes the full ``G(., q)`` is identically zero and the
+    roots of the reduced polynomial are not all the solutions (every phi, or
+    every y, with D != 0 is one): a count there is no count of the DKP.
+    """
+    from .derive import _linear_in, _substitute_xy, t_context, tan_half, trig
+    m = der.m
+    R = m.ring
+    xs = (R.variable_to_index("x"), R.variable_to_index("y"))
+    for red in der.d.reductions:
+        if m.dof == 3:
+            tctx = t_context(m)
+            full = tan_half(red.G, m, tctx)
+            t = tctx.gen(tctx.variable_to_index("t"))
+            red_p = tctx.constant(0)
+            for i, c in enumerate(red.coeffs):
+                red_p += c * t ** i
+        else:
+            quad = [e for e in m.polynomials if not _linear_in(e, xs)]
+            if not quad:
+                return None
+            full = trig(_substitute_xy(quad[0], xs, red.num, red.D), m)
+            red_p = red.G
+        if red_p.is_zero():
+            return None
+        content, rem = divmod(full, red_p)
+        if not rem.is_zero():
+            return None
+        names = content.context().names()
+        degs = content.degrees()
+        if any(degs[i] and n not in point for i, n in enumerate(names)):
+            return None                     # the content is not a joint polynomial
+        if content(*[point.get(n, flint.fmpq(0)) for n in names]) == 0:
+            return False
+    return True
 
 
 def _solutions(der: Derived, point: dict):
@@ -1152,6 +1263,18 @@ def _check_count(c: Claim, der: Derived):
         pos = sum(s.det_a > 0 for s in sols)
         ev = {"solutions": n, "det_a_positive": pos, "det_a_negative": n - pos,
               "poses": [[str(b) for b in s.pose] for s in sols]}
+        complete = _content_nonzero(der, c.point)
+        if complete is not True:
+            # the certified solutions are solutions, but maybe not all of them
+            more = n > value or any(key in c.data and (pos if key == "det_a_positive"
+                                                       else n - pos) > c.data[key]
+                                    for key in ("det_a_positive", "det_a_negative"))
+            return (False if more else None), (
+                f"{n} real DKP solutions certified at {_count_text(c)}, but the reduced "
+                "polynomial's joint-only content "
+                + ("vanishes there (the full one is zero: more solutions)" if complete
+                   is False else "is not decided there")
+                + f"; claimed {value}"), ev
         ok = n == value
         parts = [f"{n} real DKP solutions certified at {_count_text(c)} ({pos} with det A "
                  f"> 0, {n - pos} with det A < 0); claimed {value}"]
@@ -1161,27 +1284,54 @@ def _check_count(c: Claim, der: Derived):
                 parts.append(f"claimed {key} = {c.data[key]}")
         return ok, "; ".join(parts), ev
     if c.kind == "max_assembly_modes":
-        b, what = _bound(der)
-        ev = {"bound": b, "bound_from": what}
+        # Soundness (see _bound): the degree bound b is proved at every joint
+        # point with finitely many real solutions. Joint points with infinitely
+        # many (a curve of solutions: degenerate architectures, or the five-bar
+        # at B1 = B2) are not excluded here, so a claim about every joint point
+        # ("scope = every", the default) is never TRUE from the bound: it is
+        # UNDECIDED with what was proved, or FALSE on a point with more
+        # certified solutions. "scope = finite" (the literature's assembly
+        # modes: isolated solutions) is TRUE from the bound.
+        scope = c.data.get("scope", "every")
+        b, what, reasons = _bound(der)
+        ev = {"bound": b, "bound_from": what, "scope": scope}
+        if reasons:
+            ev["reductions_left_out"] = reasons
         n = None
         if c.point:
             sols = _solutions(der, c.point)
             n = None if sols is None else len(sols)
             ev["solutions_at_point"] = n
+            if n is not None:
+                ev["solutions_complete"] = _content_nonzero(der, c.point) is True
         at = f"; {n} certified at {_count_text(c)}" if n is not None else (
             f"; the solutions at {_count_text(c)} are not certified" if c.point else "")
-        head = f"at most {b} real DKP solutions ({what}){at}; claimed "
+        proved = (f"at most {b} real DKP solutions at every joint point where they are "
+                  f"finitely many ({what})" if b is not None else
+                  f"no bound proved ({what})")
+        head = proved + at + "; claimed "
+        unproved = ("; joint points with infinitely many solutions (a curve) are not "
+                    "excluded: not proved for every joint point")
         if c.relation == "at_most":
-            if b <= value:
-                return True, head + f"at most {value}", ev
             if n is not None and n > value:
                 return False, head + f"at most {value}, exceeded at the point", ev
-            return None, head + (f"at most {value}: the degree bound is larger and no "
+            if b is not None and b <= value:
+                if scope == "finite":
+                    return True, head + f"at most {value} where finitely many", ev
+                return None, head + f"at most {value} at every joint point" + unproved, ev
+            return None, head + (f"at most {value}: the proved bound is larger and no "
                                  "point with more is given"), ev
-        if n is not None and n > value or b < value:
-            return False, head + f"a maximum of {value}", ev
-        if b == value and n == value:
-            return True, head + f"a maximum of {value} (bound reached)", ev
+        # relation equal: the maximum over the joint points is value
+        if n is not None and n > value:
+            return False, head + f"a maximum of {value}, exceeded at the point", ev
+        if b is not None and b < value:
+            # at most b where finite, infinitely many elsewhere: never exactly value
+            return False, head + f"a maximum of {value}: no joint point has {value}", ev
+        if b == value and n == value and ev.get("solutions_complete"):
+            if scope == "finite":
+                return True, head + f"a maximum of {value} where finitely many (bound " \
+                                    "reached)", ev
+            return None, head + f"a maximum of {value} at every joint point" + unproved, ev
         return None, head + f"a maximum of {value}: not both reached and bounded", ev
     if c.kind == "cusps":
         from .triple import find_cusps

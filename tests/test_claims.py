@@ -53,6 +53,71 @@ def value(poly, point):
     return total
 
 
+def on_line(poly, line, var):
+    """A polynomial restricted to a rational line: Fraction coefficients in ``var``."""
+    names = poly.context().names()
+    pt = {n: Fraction(v) for n, v in line.items()}
+    out = {}
+    for mon, cf in poly.terms():
+        t, k = frac(cf), 0
+        for n, e in zip(names, mon):
+            if n == var:
+                k = int(e)
+            elif e:
+                t *= pt[n] ** int(e)
+        out[k] = out.get(k, Fraction(0)) + t
+    c = [out.get(i, Fraction(0)) for i in range(max(out) + 1)]
+    while len(c) > 1 and c[-1] == 0:
+        c.pop()
+    return c                                 # lowest power first
+
+
+def _ev(c, x):
+    v = Fraction(0)
+    for a in reversed(c):
+        v = v * x + a
+    return v
+
+
+def _rem(a, b):
+    a = list(a)
+    while len(a) >= len(b) and any(a):
+        k = a[-1] / b[-1]
+        for i in range(len(b)):
+            a[len(a) - len(b) + i] -= k * b[i]
+        a.pop()
+    while len(a) > 1 and a[-1] == 0:
+        a.pop()
+    return a or [Fraction(0)]
+
+
+def sturm_roots(c, a, b):
+    """Distinct real roots of ``c`` in ``(a, b]`` (Sturm's theorem, exact)."""
+    assert any(c)
+    seq = [c, [i * c[i] for i in range(1, len(c))] or [Fraction(0)]]
+    while any(seq[-1]) and len(seq[-1]) > 1 or (len(seq[-1]) == 1 and seq[-1][0] != 0
+                                                   and len(seq) < 2):
+        r = _rem(seq[-2], seq[-1])
+        if not any(r):
+            break
+        seq.append([-x for x in r])
+    if len(seq[-1]) == 1 and seq[-1][0] == 0:
+        seq.pop()
+
+    def changes(x):
+        vals = [v for v in (_ev(p, x) for p in seq) if v != 0]
+        return sum(1 for u, v in zip(vals, vals[1:]) if (u > 0) != (v > 0))
+    return changes(a) - changes(b)
+
+
+def test_sturm_counter():
+    # (x - 1)(x - 2)(x^2 + 1): two real roots, one in (0, 3/2]
+    c = [Fraction(2), Fraction(-3), Fraction(3), Fraction(-3), Fraction(1)]
+    assert sturm_roots(c, Fraction(0), Fraction(3)) == 2
+    assert sturm_roots(c, Fraction(0), Fraction(3, 2)) == 1
+    assert sturm_roots(c, Fraction(5, 2), Fraction(9)) == 0
+
+
 # --- the shipped files -----------------------------------------------------------
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_claims_are_true(name):
@@ -86,8 +151,10 @@ def test_claims_of_another_geometry_are_not_applicable_never_true():
 
 
 def test_an_unproved_upper_bound_is_undecided(tmp_path):
+    old = 'relation = "equal"\nscope = "finite"\nvalue = 4\npoint'
+    assert old in shipped_text("rpr2prr")
     text = shipped_text("rpr2prr").replace(
-        'relation = "equal"\nvalue = 4\npoint', 'relation = "at_most"\nvalue = 3\npoint', 1)
+        old, 'relation = "at_most"\nscope = "finite"\nvalue = 3\npoint', 1)
     # with the point: 4 certified solutions refute "at most 3"
     r = by_id(cl.verify_claims("rpr2prr", write(tmp_path, text),
                                select=["max_assembly_modes"]))["max_assembly_modes"]
@@ -98,6 +165,87 @@ def test_an_unproved_upper_bound_is_undecided(tmp_path):
     r = by_id(cl.verify_claims("rpr2prr", write(tmp_path, text),
                                select=["max_assembly_modes"]))["max_assembly_modes"]
     assert r.verdict is None and r.status == "undecided" and r.evidence["bound"] == 4
+
+
+def test_the_degree_bound_is_never_true_for_every_joint_point(tmp_path):
+    """At most N is proved where the solutions are finitely many (scope
+    "finite"), not at every joint point: the five-bar at B1 = B2 has a circle
+    of solutions, so a TRUE for scope "every" would be wrong."""
+    text = shipped_text("fivebar")
+    old = 'relation = "equal"\nscope = "finite"\nvalue = 2'
+    assert old in text
+    for rel in ("equal", "at_most"):
+        t = text.replace(old, f'relation = "{rel}"\nscope = "every"\nvalue = 2', 1)
+        r = by_id(cl.verify_claims("fivebar", write(tmp_path, t),
+                                   select=["max_assembly_modes"]))["max_assembly_modes"]
+        assert r.verdict is None and r.status == "undecided", r.line()
+        assert r.evidence["bound"] == 2 and "not proved for every joint point" in r.detail
+        # the default scope is "every"
+        t = text.replace(old, f'relation = "{rel}"\nvalue = 2', 1)
+        r = by_id(cl.verify_claims("fivebar", write(tmp_path, t),
+                                   select=["max_assembly_modes"]))["max_assembly_modes"]
+        assert r.verdict is None and r.evidence["scope"] == "every"
+    # scope "finite", at most: TRUE from the bound, without a point
+    t = text.replace(old, 'relation = "at_most"\nscope = "finite"\nvalue = 2', 1)
+    r = by_id(cl.verify_claims("fivebar", write(tmp_path, t),
+                               select=["max_assembly_modes"]))["max_assembly_modes"]
+    assert r.verdict is True and "where they are finitely many" in r.detail
+    # the joint point B1 = B2 = (0, 3/5): cos theta1 = 4/5, sin = 3/5, cos theta2 = -4/5,
+    # sin = 3/5; three distinct exact solutions (of infinitely many), in Fractions
+    m = load("fivebar")
+    pv = m.param_values
+    d, l1, l2 = pv["d"], pv["l1"], pv["l2"]
+    c1, s1, c2, s2 = Fraction(4, 5), Fraction(3, 5), Fraction(-4, 5), Fraction(3, 5)
+    b1 = (-d + l1 * c1, l1 * s1)
+    b2 = (d + l1 * c2, l1 * s2)
+    assert b1 == b2
+    sols = [(b1[0] + l2 * cu, b1[1] + l2 * su) for cu, su in
+            ((1, 0), (0, 1), (Fraction(3, 5), Fraction(4, 5)))]
+    for x, y in sols:
+        assert (x + d - l1 * c1) ** 2 + (y - l1 * s1) ** 2 - l2 ** 2 == 0
+        assert (x - d - l1 * c2) ** 2 + (y - l1 * s2) ** 2 - l2 ** 2 == 0
+    assert len(set(sols)) == 3 > 2
+    # the package does not certify a count there (not finitely many)
+    text2 = text.replace('point = { theta1 = { tan_half = "13/10" }, theta2 = { tan_half = '
+                         '"-17/10" } }', 'point = { theta1 = { cos = "4/5", sin = "3/5" }, '
+                         'theta2 = { cos = "-4/5", sin = "3/5" } }', 1)
+    assert text2 != text
+    r = by_id(cl.verify_claims("fivebar", write(tmp_path, text2),
+                               select=["dkp_count_2"]))["dkp_count_2"]
+    assert r.verdict is not True
+
+
+def test_an_incomplete_count_is_never_true(tmp_path, monkeypatch):
+    """Where the reduced polynomial's joint content vanishes, the certified
+    solutions are a lower bound: equal to the claim is UNDECIDED, above it FALSE."""
+    monkeypatch.setattr(cl, "_content_nonzero", lambda der, point: False)
+    res = by_id(cl.verify_claims("rpr2prr", "rpr2prr", select=["dkp_count_2",
+                                                                "max_assembly_modes"]))
+    assert res["dkp_count_2"].verdict is None and "content" in res["dkp_count_2"].detail
+    assert res["max_assembly_modes"].verdict is None
+    r = mutated(tmp_path, "rpr2prr", 'kind = "dkp_count"\nvalue = 2', 'kind = "dkp_count"\nvalue = 1',
+                "dkp_count_2")
+    assert r.verdict is False and r.evidence["solutions"] == 2
+    # the shipped points do have complete counts
+    monkeypatch.undo()
+    m = load("rpr2prr")
+    der = cl.Derived(m, cl.Algebra(m, {}, "t"))
+    c, _, _ = cl._joint_point(m, {"rho1": "3", "alpha2": {"tan_half": "1/10"},
+                                  "alpha3": {"tan_half": "2/5"}}, "t")
+    assert cl._content_nonzero(der, c) is True
+
+
+def test_same_zero_set_without_a_real_witness_is_undecided(tmp_path):
+    """det A times x^2 + y^2 + 1 has the same real zero set as det A, another
+    complex one: no real witness exists, so the verdict is UNDECIDED, not FALSE."""
+    text = HEAD + GOOD.replace('relation = "equal"', 'relation = "same_zero_set"').replace(
+        '"y*c - 2*x*sin(phi) + sin(phi)*c"', '"(y*c - 2*x*sin(phi) + sin(phi)*c)*(x^2 + y^2 + 1)"')
+    r = by_id(cl.verify_claims("rpr2prr", write(tmp_path, text)))["ok"]
+    assert r.verdict is None and r.status == "undecided", r.line()
+    assert "witness" not in r.evidence
+    # and the factor alone: TRUE (same squarefree part)
+    text = HEAD + GOOD.replace('relation = "equal"', 'relation = "same_zero_set"')
+    assert by_id(cl.verify_claims("rpr2prr", write(tmp_path, text)))["ok"].verdict is True
 
 
 # --- mutations: each false, with evidence --------------------------------------
@@ -168,10 +316,7 @@ def test_a_wrong_set_is_false(tmp_path):
 
 @pytest.mark.parametrize("name,old,new,cid", [
     ("rpr2prr", "value = 4\npoint", "value = 5\npoint", "max_assembly_modes"),
-    ("rpr2prr", "id = \"dkp_count_2\"\nsource = \"Figs. 3, 5 (a point of a 2-solution "
-                "region)\"\nkind = \"dkp_count\"\nvalue = 2",
-     "id = \"dkp_count_2\"\nsource = \"Figs. 3, 5 (a point of a 2-solution "
-     "region)\"\nkind = \"dkp_count\"\nvalue = 4", "dkp_count_2"),
+    ("rpr2prr", 'kind = "dkp_count"\nvalue = 2', 'kind = "dkp_count"\nvalue = 4', "dkp_count_2"),
     ("rpr2prr", "det_a_positive = 1", "det_a_positive = 2", "dkp_count_2"),
     ("rpr2prr", 'kind = "working_modes"\nvalue = 4', 'kind = "working_modes"\nvalue = 2',
      "working_modes"),
@@ -182,8 +327,9 @@ def test_a_wrong_set_is_false(tmp_path):
      'value = 6\npoint = { rho1 = "17", rho2 = "20"', "dkp_count_4"),
     ("3rpr", 'variables = ["rho1", "rho2", "rho3"]', 'variables = ["rho1", "x"]',
      "parallel_singularities_pose_only"),
-    ("fivebar", 'relation = "equal"\nvalue = 2', 'relation = "at_most"\nvalue = 1',
-     "max_assembly_modes"),
+    ("fivebar", 'relation = "equal"\nscope = "finite"\nvalue = 2',
+     'relation = "at_most"\nscope = "finite"\nvalue = 1', "max_assembly_modes"),
+    ("3rpr", 'scope = "finite"\nvalue = 6', 'scope = "finite"\nvalue = 7', "max_assembly_modes"),
     ("fivebar", 'kind = "cusps"\nvalue = 0', 'kind = "cusps"\nvalue = 1', "no_cusp"),
 ])
 def test_a_wrong_count_is_false(tmp_path, name, old, new, cid):
@@ -224,6 +370,9 @@ polynomial = "(PLACEHOLDER)^2"
     lo, hi = (dict(w["line"], **{w["variable"]: x}) for x in w["interval"])
     assert value(fac, lo) * value(fac, hi) < 0
     assert value(other, lo) * value(other, hi) > 0
+    # and the other has no root at all in [lo, hi] (Sturm, in Fractions)
+    a, b = (Fraction(x) for x in w["interval"])
+    assert sturm_roots(on_line(other, w["line"], w["variable"]), a, b) == 0
     # the factor is a factor of its side (exact division), and not of the other
     assert divmod(side, fac)[1].is_zero() and not divmod(other, fac)[1].is_zero()
     assert f.C.names() == fac.context().names()
@@ -267,6 +416,8 @@ GOOD = '[[claim]]\nid = "ok"\nsource = "IV.B"\nkind = "det_a"\nrelation = "equal
      'form = "tan-half"\npolynomial = "c*rho1"\n', ["'k'", "tan-half"]),
     ('[[claim]]\nid = "ok"\nsource = "s"\nkind = "working_modes"\nvalue = 4\n',
      ["'ok'", "twice"]),
+    ('[[claim]]\nid = "k"\nsource = "s"\nkind = "max_assembly_modes"\nvalue = 4\n'
+     'scope = "generic"\n', ["'k'", "scope"]),
 ])
 def test_a_malformed_claim_is_one_line_naming_it(tmp_path, monkeypatch, claim, words):
     # the good claim comes first: nothing may be computed before the whole
