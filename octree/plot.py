@@ -31,9 +31,11 @@ import math
 import numpy as np
 
 from certify.boxes import JOINT, WORKSPACE
+from certify.derive import derive
 from certify.labels import decode
-from certify.maps import CONTRADICTED, STRADDLE, UNDECIDED
+from certify.leaves import CONTRADICTED, STRADDLE, UNDECIDED
 
+from .design import Design
 from .maps import Map
 from .spaces import UNITS
 
@@ -378,11 +380,23 @@ def save(fig, path) -> None:
     plt.close(fig)
 
 
+def working_mode_words(design) -> str:
+    """``"working mode 1 (+1, -1)"`` of a mechanism's workspace map, or
+    ``"every working mode"`` where the derivation proved the labels the same."""
+    d = derive(design.mechanism)
+    if d.mode_independent:
+        return "every working mode"
+    signs = ", ".join(f"{s:+d}" for s in d.mode_names[design.mode])
+    return f"working mode {design.mode} ({signs})"
+
+
 def map_title(m: Map, what: str | None = None) -> str:
     """``RPR-2PRR workspace, y = 0.5: ...``: the slice as the user wrote it."""
     r = m.region
     name = m.extra.get("mechanism", "RPR-2PRR")
     where = f", {slice_words(r.slice_text)}" if r.slice_text else ""
+    if r.space == WORKSPACE and isinstance(m.geom, Design):
+        where += f", {working_mode_words(m.geom)}"
     return (f"{name} {r.space_name}{where}: "
             + (what or f"labels of {m.n_leaves} leaves, depth {m.depth}"))
 
@@ -463,6 +477,7 @@ def plot_trajectory(result: dict, analysis, path=None, geom=None, depth: int = 9
     ``path`` is None.
     """
     from certify.geometry import Geometry
+
     from .subdivision import build_map
     geom = geom or Geometry()
     fig, (a1, a2) = figure(1, 2, figsize=(15, 8.4), dpi=100)
@@ -545,6 +560,7 @@ def plot_loop(result: dict, path=None, geom=None, depth: int = 9, zoom: float = 
     Saved to ``path`` (PNG), or returned when ``path`` is None.
     """
     from certify.geometry import Geometry
+
     from .subdivision import build_map
     geom = geom or Geometry()
     fig, axes = figure(2, 2, figsize=(15, 14), dpi=100)

@@ -106,3 +106,17 @@ def test_atlas_without_its_extra_says_so(missing, tmp_path, monkeypatch, capsys)
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"needs {missing}" in err[0] and "udom[atlas]" in err[0]
+
+
+def test_map_titles_and_headers_say_what_was_mapped(tmp_path, capsys):
+    """A five-bar map's header says 'the whole 2D space' (it said 'slice (3D)'),
+    and the title of a mechanism's workspace picture names its working mode."""
+    from certify.mechanism import load
+    from octree.generic import pipeline
+    from octree.plot import map_title
+    assert main(["map", "workspace", "--mechanism", "fivebar", "--depth", "4",
+                 "--quiet"]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    assert "the whole 2D space" in head and "3D" not in head
+    m = pipeline(load("fivebar")).build_map("workspace", None, depth=4, mode=1, quiet=True)
+    assert "working mode 1 (" in map_title(m)

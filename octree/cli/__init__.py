@@ -90,7 +90,9 @@ def _steps(args, total: int, desc: str):
 
 
 def _table(summary) -> str:
-    lines = [f"{summary['space']} map, slice {summary['slice'] or '(3D)'}, depth "
+    where = (f"slice {summary['slice']}" if summary["slice"]
+             else f"the whole {len(summary.get('axes', 'xyz'))}D space")
+    lines = [f"{summary['space']} map, {where}, depth "
              f"{summary['depth']}: {summary['leaves']} leaves "
              f"({summary['boundary_leaves']} boundary, measure "
              f"{summary['boundary_measure']:.4g}) in {summary['seconds']:.2f} s",
@@ -165,42 +167,43 @@ def cmd_map(args) -> int:
         from ..export import require
         require("meshio", "--vtk")           # the optional extra, before any work
     if mech is not None:
-        from ..generic import pipeline
-        from ..regions import mechanism_summary
+        from ..generic import MAP_KERNELS, pipeline
         pipe = pipeline(mech)
         pipe.region(args.space, args.slice)       # bad slices fail before any work
         pipe.branches(args.mode)
         t0 = time.perf_counter()
-        from ..generic import MAP_KERNELS
         _announce(args, *MAP_KERNELS)
         m = pipe.build_map(args.space, args.slice, depth=args.depth,
                            min_depth=args.min_depth, mode=args.mode, quiet=args.quiet)
-        _save_map(args, m)
+    else:
+        geom = Geometry.parse(args.geometry)
+        t0 = time.perf_counter()
+        m = build_map(args.space, args.slice, geom=geom, depth=args.depth,
+                      min_depth=args.min_depth, quiet=args.quiet)
+    _save_map(args, m)
+    return _report_map(args, m, t0)
+
+
+def _report_map(args, m, t0=None) -> int:
+    """The end of ``udom map`` and ``udom regions``: the map's regions and
+    aspects, its picture (``--plot``) and the summary (``--json`` or a table)."""
+    from ..design import Design
+    describe = None                 # the RPR-2PRR's own legend (its aspects, modes)
+    if isinstance(m.geom, Design):
+        from ..regions import mechanism_summary
         with _steps(args, 1, "regions") as step:
             step("regions and aspects")
-            summary = mechanism_summary(m)
+            summary, regs = mechanism_summary(m), None
+            describe = lambda c: m.geom.decode(m.region.space, c)  # noqa: E731
+    else:
+        summary, regs = _summary(m, quiet=args.quiet)
+    if t0 is not None:
         summary["total_seconds"] = time.perf_counter() - t0
-        if args.plot:
-            from ..plot import plot_map
-            with _steps(args, 1, "plot") as step:
-                step(f"drawing {args.plot}")
-                plot_map(m, args.plot, None, title=f"{mech.name} {args.space}"
-                         + (f", {args.slice}" if args.slice else ""),
-                         describe=lambda c: pipe.decode(m.region.space, c))
-        print(json.dumps(summary) if args.json else _table(summary))
-        return 0
-    geom = Geometry.parse(args.geometry)
-    t0 = time.perf_counter()
-    m = build_map(args.space, args.slice, geom=geom, depth=args.depth,
-                  min_depth=args.min_depth, quiet=args.quiet)
-    _save_map(args, m)
-    summary, regs = _summary(m, quiet=args.quiet)
-    summary["total_seconds"] = time.perf_counter() - t0
     if args.plot:
         from ..plot import plot_map
         with _steps(args, 1, "plot") as step:
             step(f"drawing {args.plot}")
-            plot_map(m, args.plot, regs)
+            plot_map(m, args.plot, regs, describe=describe)
     print(json.dumps(summary) if args.json else _table(summary))
     return 0
 
@@ -295,35 +298,12 @@ def cmd_derive(args) -> int:
 
 def cmd_regions(args) -> int:
     from ..generic import load_map
-    from ..maps import Map
 
     m = load_map(args.file)
     if args.plot and m.region.ndim != 2:
         raise InputError(f"--plot draws 2D slices and {args.file} is a 3D map; map a slice "
                          "(udom map ... --slice y=0.5 -o FILE.npz) or drop --plot")
-    if not isinstance(m, Map) or m.extra.get("mechanism", "rpr2prr") != "rpr2prr":
-        from ..generic import pipeline
-        from ..regions import mechanism_summary
-        pipe = pipeline(m.geom.mechanism)
-        with _steps(args, 1, "regions") as step:
-            step("regions and aspects")
-            summary = mechanism_summary(m)
-        if args.plot:
-            from ..plot import plot_map
-            with _steps(args, 1, "plot") as step:
-                step(f"drawing {args.plot}")
-                plot_map(m, args.plot, None,
-                         describe=lambda c: pipe.decode(m.region.space, c))
-        print(json.dumps(summary) if args.json else _table(summary))
-        return 0
-    summary, regs = _summary(m, quiet=args.quiet)
-    if args.plot:
-        from ..plot import plot_map
-        with _steps(args, 1, "plot") as step:
-            step(f"drawing {args.plot}")
-            plot_map(m, args.plot, regs)
-    print(json.dumps(summary) if args.json else _table(summary))
-    return 0
+    return _report_map(args, m)
 
 
 def cmd_certify(args) -> int:
