@@ -1,14 +1,8 @@
 """The udom command line."""
 import json
-import subprocess
-import sys
 
 import pytest
-
-
-def udom(*args):
-    return subprocess.run([sys.executable, "-m", "octree", *args], capture_output=True,
-                          text=True, timeout=600)
+from cli_runner import udom
 
 
 def test_map_json_and_files(tmp_path):

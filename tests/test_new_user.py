@@ -10,6 +10,7 @@ from importlib.metadata import version
 
 import numpy as np
 import pytest
+from cli_runner import udom
 
 from certify.geometry import Geometry
 from octree import cli
@@ -17,7 +18,8 @@ from octree.spaces import make_region
 from octree.subdivision import build_map
 
 
-def udom(*args):
+def udom_process(*args):
+    """``python -m octree ...`` in a new interpreter: the entry point itself."""
     return subprocess.run([sys.executable, "-m", "octree", *args], capture_output=True,
                           text=True, timeout=600)
 
@@ -112,7 +114,7 @@ def test_outputs_checked_before_any_computation(files, monkeypatch, capsys, argv
 
 
 def test_version():
-    r = udom("--version")
+    r = udom_process("--version")
     assert r.returncode == 0
     assert r.stdout.split() == ["udom", version("udom")]
 
