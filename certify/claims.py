@@ -484,8 +484,8 @@ def _zero_witness(f, q, tries=40):
                     continue
                 return {"line": {n: str(v) for n, v in pt.items()}, "variable": var,
                         "interval": [str(lo), str(hi)],
-                        "why": f"the factor changes sign on the interval (a real root) "
-                               f"and the other polynomial has no root there"}
+                        "why": "the factor changes sign on the interval (a real root) "
+                               "and the other polynomial has no root there"}
     finally:
         flint.ctx.prec = old
     return None
@@ -1206,7 +1206,7 @@ def _content_nonzero(der: Derived, point: dict):
     roots of the reduced polynomial are not all the solutions (every phi, or
     every y, with D != 0 is one): a count there is no count of the DKP.
     """
-    from .derive import _linear_in, _substitute_xy, t_context, tan_half, trig
+    from .derive import linear_in, substitute_xy, t_context, tan_half, trig
     m = der.m
     R = m.ring
     xs = (R.variable_to_index("x"), R.variable_to_index("y"))
@@ -1219,10 +1219,10 @@ def _content_nonzero(der: Derived, point: dict):
             for i, c in enumerate(red.coeffs):
                 red_p += c * t ** i
         else:
-            quad = [e for e in m.polynomials if not _linear_in(e, xs)]
+            quad = [e for e in m.polynomials if not linear_in(e, xs)]
             if not quad:
                 return None
-            full = trig(_substitute_xy(quad[0], xs, red.num, red.D), m)
+            full = trig(substitute_xy(quad[0], xs, red.num, red.D), m)
             red_p = red.G
         if red_p.is_zero():
             return None

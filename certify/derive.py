@@ -353,7 +353,7 @@ def substitute_ik(p, m: Mechanism, ikp: dict):
     return out
 
 
-def _linear_in(p, xs) -> bool:
+def linear_in(p, xs) -> bool:
     return all(sum(mon[i] for i in xs) <= 1 for mon in p.monoms())
 
 
@@ -378,7 +378,7 @@ def _lin_coeffs(p, xs):
     return out, rest
 
 
-def _substitute_xy(E, xs, nums, D):
+def substitute_xy(E, xs, nums, D):
     """``D^d E(x_k = nums[k] / D)``, d the total degree of E in xs (nums: index -> poly)."""
     R = E.context()
     d = max(sum(mon[i] for i in nums) for mon in E.monoms())
@@ -448,8 +448,8 @@ def _reductions(m: Mechanism, legs) -> tuple:
     ix, iy = R.variable_to_index("x"), R.variable_to_index("y")
     xs = (ix, iy)
     eqs = list(m.polynomials)
-    lin = [e for e in eqs if _linear_in(e, xs)]
-    quad = [e for e in eqs if not _linear_in(e, xs)]
+    lin = [e for e in eqs if linear_in(e, xs)]
+    quad = [e for e in eqs if not linear_in(e, xs)]
     for e in quad:
         if any(sum(mon[i] for i in xs) > 2 for mon in e.monoms()):
             raise InputError(f"{m.name}: step 'dkp elimination': an equation has degree "
@@ -494,7 +494,7 @@ def _reductions(m: Mechanism, legs) -> tuple:
             raise InputError(f"{m.name}: step 'dkp elimination': the linear equations in "
                              "(x, y) are dependent")
         nums = {ix: trig(b1 * e2 - b2 * e1, m), iy: trig(a2 * e1 - a1 * e2, m)}
-        G = trig(_substitute_xy(rest, xs, nums, D), m)
+        G = trig(substitute_xy(rest, xs, nums, D), m)
         G = _primitive(G)
         tctx = t_context(m)
         Gt = tan_half(G, m, tctx)
@@ -515,7 +515,7 @@ def _reductions(m: Mechanism, legs) -> tuple:
                 continue
             other = b if solve == ix else a
             nums = {solve: -(other * R.gen(keep) + e)}
-            G = trig(_substitute_xy(rest, xs, nums, cs), m)
+            G = trig(substitute_xy(rest, xs, nums, cs), m)
             kname = R.names()[keep]
             G = _primitive(_strip_joint_content(G, keep, m))
             out.append(Reduction(kname, G, cs, nums, uses(cs, jv), definite,

@@ -265,22 +265,42 @@ def role_row(roles, owner, var, role):
 ROW_KERNEL_TERMS = 160
 
 
+#: the signature of a compiled row kernel (:func:`certify.codegen.compile_rows`)
+ROW_SIGNATURE = numba.types.int64(numba.types.int64, numba.types.float64[:, ::1],
+                                  numba.types.float64[::1], numba.types.float64[::1])
+
+
+@numba.cfunc(ROW_SIGNATURE, cache=True, error_model=JIT_OPTIONS["error_model"])
+def _no_row_kernel(k, V, cf, out):
+    """The row-kernel slot of an interpreted bank (never called: ``bk[8] == 0``)."""
+    return 1
+
+
+_NO_CF = np.zeros(1)
+
+
 def bank_args(bank):
     """``bk``, a bank as the kernels of this module take it.
 
-    ``(exps, clo, chi, offsets, dmax, coef)``, interpreted (a power table
-    per box, then a term loop), or the same followed by ``(row, cf)``, its
-    compiled row kernel and coefficients (:func:`certify.codegen.compile_rows`).
-    The kernels dispatch on the length of the tuple at compile time
-    (:func:`_prepare`, :func:`_value`). Compiled when the bank has at most
-    :data:`ROW_KERNEL_TERMS` terms.
+    ``(exps, clo, chi, offsets, dmax, coef, row, cf, compiled)``: the terms for
+    the interpreter (a power table per box, then a term loop) and, where
+    ``compiled == 1``, the bank's compiled row kernel and its coefficients
+    (:func:`certify.codegen.compile_rows`), used instead. Compiled when the bank
+    has at most :data:`ROW_KERNEL_TERMS` terms.
+
+    Every bank gives a tuple of the same Numba type (an interpreted bank fills
+    the row slot with a C callback of the same signature that is never called):
+    the kernels taking ``bk`` are compiled once for every mechanism. Dispatching
+    on the tuple's length at compile time, the rejected alternative, compiled
+    each of them twice (``octree.generic._classify`` alone 70 s a time, measured)
+    as soon as a process met a small bank and a large one.
     """
     base = (bank.exps, bank.clo, bank.chi, bank.offsets, max(int(bank.dmax), 1), bank.coef)
     if int(bank.offsets[-1]) > ROW_KERNEL_TERMS:
-        return base
+        return base + (_no_row_kernel, _NO_CF, 0)
     from .codegen import compile_rows
     rk = compile_rows(bank)
-    return base + (rk.kernel, rk.cf)
+    return base + (rk.kernel, rk.cf, 1)
 
 
 def _prepare(bk, V, plo, phi):
@@ -302,44 +322,35 @@ def _mid_tables(bk, plo, phi, nv):
 
 @overload(_prepare, jit_options=JIT_OPTIONS, inline="always")
 def _prepare_impl(bk, V, plo, phi):
-    if len(bk) > 6:
-        def impl(bk, V, plo, phi):
-            pass
-    else:
-        def impl(bk, V, plo, phi):
+    def impl(bk, V, plo, phi):
+        if bk[8] == 0:
             ia.power_table(V[:, 0], V[:, 1], bk[4], plo, phi)
     return impl
 
 
 @overload(_value, jit_options=JIT_OPTIONS, inline="always")
 def _value_impl(bk, k, V, plo, phi):
-    if len(bk) > 6:
-        # the compiled row kernel; the result goes through row 0 of the scratch.
-        # A box outside its fast path (non-finite, reversed or huge ends) gets
-        # the whole line, which decides nothing: the rejected alternative, the
-        # interpreter as a fallback here, cost 130 ns on every call (its
-        # argument handling, even where it is not taken)
-        def impl(bk, k, V, plo, phi):
+    # a compiled row kernel's result goes through row 0 of the scratch. A box
+    # outside its fast path (non-finite, reversed or huge ends) gets the whole
+    # line, which decides nothing: the rejected alternative, the interpreter
+    # as a fallback there, cost 130 ns on every call (its argument handling,
+    # even where it is not taken)
+    def impl(bk, k, V, plo, phi):
+        if bk[8] != 0:
             out = plo[0]
             if bk[6](k, V, bk[7], out) != 0:
                 return (-math.inf, math.inf)
             return (out[0], out[1])
-    else:
-        def impl(bk, k, V, plo, phi):
-            return ia.poly_enclose_table(bk[0], bk[1], bk[2], bk[3][k], bk[3][k + 1], plo, phi)
+        return ia.poly_enclose_table(bk[0], bk[1], bk[2], bk[3][k], bk[3][k + 1], plo, phi)
     return impl
 
 
 @overload(_mid_tables, jit_options=JIT_OPTIONS, inline="always")
 def _mid_tables_impl(bk, plo, phi, nv):
-    if len(bk) > 6:
-        def impl(bk, plo, phi, nv):
-            return plo, phi
-    else:
-        def impl(bk, plo, phi, nv):
-            if plo.shape[0] >= 2 * nv:
-                return plo[nv:], phi[nv:]
-            return np.empty_like(plo), np.empty_like(phi)
+    def impl(bk, plo, phi, nv):
+        if bk[8] != 0 or plo.shape[0] < 2 * nv:
+            return (plo, phi) if bk[8] != 0 else (np.empty_like(plo), np.empty_like(phi))
+        return plo[nv:], phi[nv:]
     return impl
 
 

@@ -328,3 +328,12 @@ def test_the_string_check_sees_loads(tmp_path):
                      "    return 'octree.generic:_classify'\n")
     assert _string_loads(probe, tmp_path) == [(3, "import_module"),
                                               (4, "octree.generic:_classify")]
+
+
+def test_the_layout_page_lists_every_module():
+    """docs/layout.md names each module file of both packages, and nothing else."""
+    text = (ROOT / "docs" / "layout.md").read_text()
+    named = set(re.findall(r"`((?:octree|certify)/[\w/]+\.py)`", text))
+    files = {str(p.relative_to(ROOT)) for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")}
+    assert not files - named, f"modules missing from docs/layout.md: {sorted(files - named)}"
+    assert not named - files, f"docs/layout.md names no such module: {sorted(named - files)}"
