@@ -1,7 +1,45 @@
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from octree import Geometry, build_map
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    """Before the xdist workers start (the whole suite on several workers):
+    compile the kernels once, the stacks of tests/warmup.py in parallel
+    processes, so that the workers load them from the cache instead of each
+    compiling the same ones (module notes of tests/warmup.py)."""
+    config = session.config
+    workers = getattr(config.option, "numprocesses", None) or 0
+    if hasattr(config, "workerinput") or workers < 2:
+        return
+    if [Path(a).resolve() for a in config.args] != [HERE]:
+        return                        # a part of the suite: no warm-up
+    from warmup import STACKS
+    t0 = time.perf_counter()
+
+    def run(name):
+        r = subprocess.run([sys.executable, str(HERE / "warmup.py"), name],
+                           capture_output=True, text=True, env=os.environ.copy())
+        return name, r.returncode, r.stderr
+
+    # the longest first; as many processes as workers
+    with ThreadPoolExecutor(min(workers, os.cpu_count() or 1)) as pool:
+        done = list(pool.map(run, sorted(STACKS, key=lambda n: n != "generic")))
+    failed = [f"{n}: {err.strip().splitlines()[-1] if err.strip() else rc}"
+              for n, rc, err in done if rc != 0]
+    sys.stderr.write(f"kernels compiled in {time.perf_counter() - t0:.0f} s "
+                     f"({', '.join(STACKS)})" + (f"; failed: {failed}" if failed else "") + "\n")
 
 
 @pytest.fixture

@@ -1,0 +1,68 @@
+"""Compile the package's kernels before the test workers start, in parallel.
+
+Numba compiles a kernel on its first call and caches it on disk; a fresh
+machine's suite pays that once. Under pytest-xdist two workers meeting the
+same kernels at the same time would each compile them (twice the work for
+nothing), so the controller first runs the stacks below in parallel processes,
+each compiling what a group of tests calls with small inputs; the workers then
+load every kernel from the cache. Run as ``python tests/warmup.py STACK``;
+``tests/conftest.py`` runs it when the whole suite runs on several workers.
+"""
+import sys
+
+STACKS = {}
+
+
+def stack(fn):
+    STACKS[fn.__name__] = fn
+    return fn
+
+
+@stack
+def generic():
+    """The fast map of any mechanism: interpreted banks (3-RPR, five-bar) and
+    compiled row kernels (the RPR-2PRR derived), both spaces."""
+    from certify.mechanism import load
+    from octree.generic import pipeline
+    for name, joint, ws in (("3rpr", "rho1=17", "phi=0.5"), ("fivebar", None, None),
+                            ("rpr2prr", "alpha2=asin(1/6)", "y=0.5")):
+        p = pipeline(load(name))
+        p.build_map("joint", joint, depth=3, quiet=True)
+        p.build_map("workspace", ws, depth=3, quiet=True)
+
+
+@stack
+def paper():
+    """The RPR-2PRR's dedicated maps and their certificates."""
+    from certify.maps import certify_map
+    from octree import build_map
+    for space, sl in (("workspace", "y=0.5"), ("joint", "alpha2=asin(1/6)")):
+        certify_map(build_map(space, sl, depth=4))
+    build_map("workspace", None, depth=2)
+
+
+@stack
+def provers():
+    """The certificates of mechanism maps (certify.generic_maps)."""
+    from certify.maps import certify_map
+    from certify.mechanism import load
+    from octree.generic import pipeline
+    for name, sl in (("fivebar", None), ("3rpr", "rho1=17")):
+        certify_map(pipeline(load(name)).build_map("joint", sl, depth=3, quiet=True))
+
+
+@stack
+def cusps():
+    """Cusp searches and loop lifts (the RPR-2PRR's and any mechanism's)."""
+    from certify.cusps import find_cusps
+    from certify.mechanism import load
+    from certify.triple import find_cusps as triple_cusps
+    from octree.loop import lift_loop
+    find_cusps("alpha2=asin(1/6)")
+    triple_cusps(load("fivebar"), None)
+    lift_loop("alpha2=asin(1/6)", steps=200)
+
+
+if __name__ == "__main__":
+    for name in sys.argv[1:]:
+        STACKS[name]()
