@@ -31,10 +31,6 @@ from .subdivision import (CHUNK, MAX_DEPTH, Steps, estimated_boxes, available_me
                           check_depth, children, progress)
 
 
-def _is_generic(m) -> bool:
-    return getattr(m.geom, "mechanism", None) is not None
-
-
 def _labeller(m):
     """``label(boxes, level, uniform, k_seen) -> (label, seen)`` as the fast map
     labels its leaves (the ``label`` of :func:`octree.joins.box_test`)."""
