@@ -449,5 +449,13 @@ def mechanism_summary(m: Map) -> dict:
             comps = components(m, key, lambda k, s=sign: {
                 "mode": pipe.decode(JOINT, int(k))["mode"], "sp_sign": s})[1]
             out["q_aspects"] += [r.as_dict() for r in comps]
+        out["q_aspects"] = numbered(out["q_aspects"])
     out["seconds_regions"] = time.perf_counter() - t0
     return out
+
+
+def numbered(aspects: list) -> list:
+    """Q-aspects of both signs of det A in one list, ids 0, 1, ... through it
+    (each sign's components are numbered from 0 on their own: the list read
+    0, 1, 0, 1)."""
+    return [a | {"id": i} for i, a in enumerate(aspects)]

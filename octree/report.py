@@ -261,7 +261,7 @@ def text_mechanism(out: dict) -> str:
     where = "workspace" + (f" slice {out['slice']}" if out["slice"] else "")
     shared = out["same_in_every_mode"]
     lines = [f"{out['mechanism']} {where}, depth {out['depth']}, "
-             f"{len(out['working_modes'])} working mode(s) "
+             f"{len(out['modes'])} of {len(out['working_modes'])} working mode(s) analysed "
              f"({'one analysis holds for every mode' if shared else 'one map per mode'}; "
              f"{out['seconds']:.1f} s)"]
     for e in out["modes"]:

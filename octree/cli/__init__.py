@@ -39,7 +39,7 @@ from .outputs import FOLDER, MAP_FILE, PLOT_FILE, check_outputs
 
 
 def _summary(m, seconds=None, quiet=True) -> dict:
-    from ..regions import label_regions, q_aspects, w_aspects
+    from ..regions import label_regions, numbered, q_aspects, w_aspects
     from ..subdivision import Steps
     from certify.boxes import WORKSPACE
 
@@ -68,6 +68,8 @@ def _summary(m, seconds=None, quiet=True) -> dict:
            "unresolved": lr.unresolved, "joins": lr.joins}
     key = "w_aspects" if m.region.space == WORKSPACE else "q_aspects"
     out[key] = [r.as_dict() for r in aspects]
+    if key == "q_aspects":
+        out[key] = numbered(out[key])
     if aspects_open is not None:
         out["w_aspects_unresolved"] = aspects_open
         out["w_aspects_joins"] = aspects_joins
@@ -102,10 +104,11 @@ def _table(summary) -> str:
         lines.append(f"{r['id']:>4} {r['measure']:>10.4g} {r['leaves']:>8}  {lab}")
     j = summary.get("joins")
     if j:
-        done = (f"{j['proved']} joins proved" if "proved" in j else
-                f"{j['joined_by_samples']} joins with the DKP count read from samples")
-        lines.append(f"joins: {j['pieces']} pieces, {done} by local refinement "
-                     f"({j['boxes']} boxes, to level {j['level']})")
+        done = (f"{j['proved']} joins proved by local refinement" if "proved" in j else
+                f"{j['joined_by_samples']} joins found by local refinement (the DKP "
+                "count read from samples: not proved)")
+        lines.append(f"joins: {j['pieces']} pieces, {done} ({j['boxes']} boxes, to level "
+                     f"{j['level']})")
     for u in summary.get("unresolved", []):
         lab = ", ".join(f"{k}={v}" for k, v in u["label"].items())
         lines.append(f"   ? {u['measure']:>10.4g} {u['leaves']:>8}  {lab}  (unresolved: may "
@@ -344,7 +347,9 @@ def cmd_certify(args) -> int:
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{summary['space']} map {args.file} (slice {summary['slice'] or '3D'}), "
+        where = (f"slice {summary['slice']}" if summary["slice"]
+                 else f"the whole {m.region.ndim}D space")
+        print(f"{summary['space']} map {args.file} ({where}), "
               f"depth {summary['depth']}{' after --refine' if args.refine else ''}: "
               f"{summary['leaves']} leaves in {summary['seconds']:.2f} s")
         for k in ("certified", "straddle", "undecided", "contradicted"):
@@ -778,7 +783,7 @@ def parser() -> argparse.ArgumentParser:
     def mech_options(q, modes=False):
         q.add_argument("--mechanism", default=None,
                        help="a built-in (rpr2prr, the default; 3rpr; fivebar) or a .toml "
-                       "file (see README, 'Your own mechanism')")
+                       "file (see docs/mechanisms.md)")
         q.add_argument("--param", default=None,
                        help="geometry parameters NAME=VALUE,... (exact decimals or "
                        "fractions; for rpr2prr the same as --geometry)")
