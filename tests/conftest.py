@@ -25,21 +25,32 @@ def pytest_sessionstart(session):
         return
     if [Path(a).resolve() for a in config.args] != [HERE]:
         return                        # a part of the suite: no warm-up
-    from warmup import STACKS
+    from warmup import GROUPS
     t0 = time.perf_counter()
 
-    def run(name):
-        r = subprocess.run([sys.executable, str(HERE / "warmup.py"), name],
+    def run(group):
+        r = subprocess.run([sys.executable, str(HERE / "warmup.py"), *group],
                            capture_output=True, text=True, env=os.environ.copy())
-        return name, r.returncode, r.stderr
+        return group, r.returncode, r.stderr
 
-    # the longest first; as many processes as workers
-    with ThreadPoolExecutor(min(workers, os.cpu_count() or 1)) as pool:
-        done = list(pool.map(run, sorted(STACKS, key=lambda n: n != "generic")))
-    failed = [f"{n}: {err.strip().splitlines()[-1] if err.strip() else rc}"
-              for n, rc, err in done if rc != 0]
-    sys.stderr.write(f"kernels compiled in {time.perf_counter() - t0:.0f} s "
-                     f"({', '.join(STACKS)})" + (f"; failed: {failed}" if failed else "") + "\n")
+    with ThreadPoolExecutor(len(GROUPS)) as pool:
+        done = list(pool.map(run, GROUPS))
+    failed = [f"{'+'.join(g)}: {err.strip().splitlines()[-1] if err.strip() else rc}"
+              for g, rc, err in done if rc != 0]
+    sys.stderr.write(f"kernels compiled in {time.perf_counter() - t0:.0f} s ("
+                     + "; ".join(" then ".join(g) for g in GROUPS) + ")"
+                     + (f"; failed: {failed}" if failed else "") + "\n")
+
+
+@pytest.fixture(autouse=True)
+def _flint_precision():
+    """Each test starts at python-flint's default precision and leaves it so:
+    a test that sets ``flint.ctx.prec`` would otherwise change the enclosures
+    that later tests on the same worker print (and compare with the docs)."""
+    import flint
+    prec = flint.ctx.prec
+    yield
+    flint.ctx.prec = prec
 
 
 @pytest.fixture

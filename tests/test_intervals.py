@@ -216,8 +216,10 @@ def test_pi_and_two_pi_are_the_tightest_enclosures():
                     reason="fesetround's mode constants are x86-64 glibc's")
 def test_maps_and_certificates_refuse_a_process_that_does_not_round_to_nearest():
     # a library may change the mode (importing Codac sets it upwards): upwards,
-    # round_down(x) rounds back to x and no enclosure holds. A fresh process per mode,
-    # the mode set before the kernels' worker threads start (they inherit it)
+    # round_down(x) rounds back to x and no enclosure holds. Two fresh processes:
+    # round to nearest, then the three other modes one after the other (the first
+    # set before the kernels' worker threads start, which inherit it; a later one
+    # is refused in the calling thread whatever the threads hold)
     script = (
         "import ctypes, sys\n"
         "from certify.intervals import require_nearest\n"
@@ -225,19 +227,21 @@ def test_maps_and_certificates_refuse_a_process_that_does_not_round_to_nearest()
         "from octree import build_map\n"
         "from certify import certify_map\n"
         "m = build_map('workspace', 'y=0.5', depth=3)\n"
-        "ctypes.CDLL('libm.so.6').fesetround(int(sys.argv[1]))\n"
-        "out = []\n"
-        "for f in (require_nearest, lambda: build_map('workspace', 'y=0.5', depth=3),\n"
-        "          lambda: certify_map(m)):\n"
-        "    try:\n"
-        "        f()\n"
-        "        out.append('ran')\n"
-        "    except RoundingModeError:\n"
-        "        out.append('refused')\n"
-        "print(' '.join(out))\n")
-    for mode, expect in ((0x000, "ran"), (0x800, "refused"), (0x400, "refused"),
-                         (0xC00, "refused")):
-        r = subprocess.run([sys.executable, "-c", script, str(mode)], capture_output=True,
-                           text=True, timeout=600)
+        "for mode in sys.argv[1:]:\n"
+        "    ctypes.CDLL('libm.so.6').fesetround(int(mode))\n"
+        "    out = []\n"
+        "    for f in (require_nearest, lambda: build_map('workspace', 'y=0.5', depth=3),\n"
+        "              lambda: certify_map(m)):\n"
+        "        try:\n"
+        "            f()\n"
+        "            out.append('ran')\n"
+        "        except RoundingModeError:\n"
+        "            out.append('refused')\n"
+        "    print(' '.join(out))\n")
+    for modes, expect in (((0x000,), "ran"), ((0x800, 0x400, 0xC00), "refused")):
+        r = subprocess.run([sys.executable, "-c", script, *map(str, modes)],
+                           capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
-        assert r.stdout.split() == [expect] * 3, (mode, r.stdout)
+        lines = r.stdout.strip().splitlines()
+        assert [line.split() for line in lines] == [[expect] * 3] * len(modes), \
+            (modes, r.stdout)

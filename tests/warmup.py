@@ -11,6 +11,11 @@ load every kernel from the cache. Run as ``python tests/warmup.py STACK``;
 import sys
 
 STACKS = {}
+#: the stacks in as many processes as there are groups, each group in order: a
+#: stack that needs another's kernels comes after it in the same process (the
+#: provers certify fast maps of mechanisms: in a process of their own they
+#: compiled the fast map's kernels again, beside the stack compiling them)
+GROUPS = (("generic", "provers"), ("paper", "cusps", "atlas"))
 
 
 def stack(fn):
@@ -61,6 +66,21 @@ def cusps():
     find_cusps("alpha2=asin(1/6)")
     triple_cusps(load("fivebar"), None)
     lift_loop("alpha2=asin(1/6)", steps=200)
+
+
+@stack
+def atlas():
+    """One design of an atlas, in this process: its workspace analysis and the
+    row kernels of a design's banks, which the Dask workers then load (two
+    workers meeting them cold compiled each of them twice)."""
+    from certify.mechanism import load
+    from octree.atlas import AtlasSpec, parse_vary, run_design
+    m = load("rpr2prr")
+    spec = AtlasSpec(m, parse_vary("a=1/2:1:2", m), "alpha2=asin(1/6)", depth=3,
+                     workspace_slice="y=0.5")
+    run_design(spec, {"a": "1/2"})
+    fb = load("fivebar")
+    run_design(AtlasSpec(fb, parse_vary("d=4/5:4/5:1", fb), None, depth=3), {"d": "4/5"})
 
 
 if __name__ == "__main__":
