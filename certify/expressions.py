@@ -1,4 +1,5 @@
-"""Safe evaluation of numbers written as expressions, e.g. ``pi-asin(1/6)``.
+"""Safe evaluation of numbers written as expressions, e.g. ``pi-asin(1/6)``,
+and the one reader of a slice ``NAME=VALUE`` (:func:`split_slice`).
 
 Slice values and path points are read with :func:`parse_value`: as floats for
 the fast map, or as arb balls that contain the exact value for the certifier.
@@ -19,6 +20,25 @@ _NAMES = ("sin", "cos", "tan", "asin", "acos", "atan", "sqrt")
 _ALIASES = {"arcsin": "asin", "arccos": "acos", "arctan": "atan"}
 _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
+
+
+def split_slice(text: str) -> tuple[str, str]:
+    """``"alpha2 = asin(1/6)"`` -> ``("alpha2", "asin(1/6)")``: a slice's
+    coordinate and the expression of its value, as written (stripped).
+
+    >>> split_slice("alpha2=pi - asin(1/6)")
+    ('alpha2', 'pi - asin(1/6)')
+
+    Raises
+    ------
+    InputError
+        No ``=``, or nothing on one side of it.
+    """
+    name, eq, expr = (s.strip() for s in str(text).partition("="))
+    if not eq or not name or not expr:
+        raise InputError(f"slice {text!r} must be NAME=VALUE, e.g. y=0.5 or "
+                         "alpha2=asin(1/6)")
+    return name, expr
 
 
 def _float_lib():

@@ -76,6 +76,7 @@ from . import exact, fibre as fb, intervals as ia
 from .boxes import JOINT, WORKSPACE
 from .derive import (characteristic_surfaces_trig, derive, diff, discriminant_factorization,
                      discriminant_factors)
+from .expressions import split_slice
 from .generic_exact import FIELD_MAX, exact_mechanism, rational_in
 from .jit import jit, pjit
 from .labels import J_DKP, J_MODE, W_DKP, W_FULL, W_REACH, W_SP, mode_bit
@@ -789,7 +790,7 @@ def slice_value(text: str, angle: bool):
     only when it is checked (in rationals) to lie in ``[flo, fhi]``.
     """
     from .mechanism import exact_eval
-    expr = text.split("=", 1)[1].strip() if "=" in text else text.strip()
+    expr = split_slice(text)[1] if "=" in text else text.strip()
     q, ball = exact_eval(expr, {}, "the slice value")
     if angle:
         k = math.floor((float(ball.mid()) + math.pi) / (2 * math.pi))
@@ -941,7 +942,7 @@ class MechanismProver:
         fhi = flo.copy()
         j = self.slice_index()
         if j is not None:
-            name = r.slice_text.split("=", 1)[0].strip()
+            name = split_slice(r.slice_text)[0]
             # the same parse as the exact value of region_kernels: it lies inside
             _, flo[j], fhi[j] = slice_value(r.slice_text, self.mech.variable(name).is_angle)
         return flo, fhi

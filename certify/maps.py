@@ -65,6 +65,7 @@ from .algebra import reduced_bank, bank_polynomials, kernel_polynomials, slice_b
 from .boxes import (ANGLES, BLOCK, JOINT, WORKSPACE, box_kernels, jt_signs, jt_signs_block,
                     scratch, ws_signs, ws_signs_block)
 from .errors import InputError
+from .expressions import split_slice
 from .jit import jit, pjit
 from .labels import expected_codes, fields
 from .leaves import (CERTIFIED, CONTRADICTED, STATUS_NAMES, STRADDLE, UNDECIDED, leaf_box,
@@ -371,7 +372,7 @@ def fixed_enclosure(region):
     flo = region.fixed.astype(np.float64).copy()
     fhi = flo.copy()
     if region.slice_text is not None:
-        name, expr = (s.strip() for s in region.slice_text.split("=", 1))
+        name, expr = split_slice(region.slice_text)
         j = [k for k in range(3) if k not in region.axis_index][0]
         flo[j], fhi[j] = exact.slice_enclosure(expr, name in ANGLES)
     return flo, fhi
@@ -481,7 +482,7 @@ def bridge_slab(region, flo, fhi):
     if region.slice_text is None:
         return None
     j = [k for k in range(3) if k not in region.axis_index][0]
-    name = region.slice_text.split("=", 1)[0].strip()
+    name = split_slice(region.slice_text)[0]
     if name not in ANGLES or flo[j] != fhi[j] or exact.angle_point(flo[j], fhi[j]) is not None:
         return None
     return (j, *exact.slab(float(flo[j]), angle=True))
@@ -513,7 +514,7 @@ def slab_bank(m, slo, shi):
     is not substituted (:func:`certify.algebra.slice_bank`): the full bank.
     """
     r = m.region
-    name = r.slice_text.split("=", 1)[0].strip()
+    name = split_slice(r.slice_text)[0]
     if (r.space, name) != (JOINT, "alpha2"):
         return kernel_polynomials(m.geom)[r.space]
     l2 = to_fmpq(m.geom.as_fractions()[0])

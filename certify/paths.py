@@ -34,6 +34,7 @@ from .algebra import kernel_polynomials
 from .boxes import tables
 from .errors import InputError
 from .exact import slice_enclosure
+from .expressions import split_slice
 from .geometry import Geometry
 from .jit import jit
 
@@ -191,8 +192,8 @@ def certify_path(points, slice_text: str = "y=0.5", geom=None, *, tol: float = 1
         raise InputError("a path needs at least two (x, phi) points")
     if not np.all(np.isfinite(P)):
         raise InputError("path points must be finite numbers")
-    name, _, expr = (s.strip() for s in slice_text.partition("="))
-    if name != "y" or not expr:
+    name, expr = split_slice(slice_text) if "=" in slice_text else ("", "")
+    if name != "y":
         raise InputError("a path lives in a workspace slice y=VALUE, e.g. --slice y=0.5")
     t0 = time.perf_counter()
     ylo, yhi = slice_enclosure(expr, angle=False, pad=False)
@@ -289,8 +290,8 @@ def certify_path_mechanism(m, points, slice_text: str | None = None, mode: int =
         if not slice_text or "=" not in slice_text:
             raise InputError(f"a path of {m.name} lives in a workspace slice NAME=VALUE "
                              f"with NAME one of {', '.join(pose)}, e.g. --slice phi=0.5")
-        name, _, expr = (s.strip() for s in slice_text.partition("="))
-        if name not in pose or not expr:
+        name, expr = split_slice(slice_text)
+        if name not in pose:
             raise InputError(f"slice {slice_text!r}: NAME must be one of {', '.join(pose)}")
         fixed = (pose.index(name), *slice_enclosure(expr, angle=m.variable(name).is_angle,
                                                     pad=False))

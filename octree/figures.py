@@ -23,7 +23,7 @@ import numpy as np
 from certify.adjacency import leaf_graph
 from certify.algebra import kernel_polynomials
 from certify.cusps import find_cusps
-from certify.expressions import parse_value
+from certify.expressions import parse_value, split_slice
 from certify.geometry import Geometry
 from certify.labels import fields
 from certify.maps import CERTIFIED, CONTRADICTED, STRADDLE, UNDECIDED
@@ -101,7 +101,8 @@ def _jt_axes(ax, geom):
 
 
 def _slice_value(text):
-    return parse_value(text.split("=", 1)[1], angle=text.startswith("alpha"))
+    name, expr = split_slice(text)
+    return parse_value(expr, angle=name.startswith("alpha"))
 
 
 def _ws_singular(ax, geom, y, lw=1.6):

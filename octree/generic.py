@@ -29,7 +29,7 @@ from numba import prange
 from certify import fibre as fb
 from certify.derive import characteristic_surfaces_trig, derive, discriminant_factors
 from certify.errors import InputError
-from certify.expressions import parse_value
+from certify.expressions import parse_value, split_slice
 from certify.geometry import Geometry
 from certify.jit import jit, pjit
 from certify.mechanism import DEFAULT, Mechanism, load
@@ -519,9 +519,7 @@ class Pipeline:
             if m.dof == 2:
                 raise InputError(f"{m.name} has 2 degrees of freedom: its spaces are 2D, "
                                  "map them without --slice")
-            if "=" not in slice_text:
-                raise InputError(f"slice {slice_text!r} must be NAME=VALUE, e.g. rho1=17")
-            name, expr = (s.strip() for s in slice_text.split("=", 1))
+            name, expr = split_slice(slice_text)
             names = [v.name for v in vars_]
             if name not in names:
                 raise InputError(f"cannot slice the {space} of {m.name} at {name!r}; its "

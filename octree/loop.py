@@ -17,6 +17,7 @@ from certify import intervals as ia
 from certify.cusps import find_cusps
 from certify.errors import InputError
 from certify.exact import slice_enclosure
+from certify.expressions import split_slice
 from certify.geometry import Geometry
 from certify.lift import certify_lift
 from certify.triple import enclose_forms
@@ -99,7 +100,7 @@ def lift_loop(slice_text: str = "alpha2=asin(1/6)", geom=None, *, centre=None,
     r = float(radius)
     if not r > 0 or rc - r <= 0:
         raise InputError("the loop radius must be positive and keep rho1 > 0")
-    name, _, expr = (s.strip() for s in slice_text.partition("="))
+    name, expr = split_slice(slice_text)
     alpha2 = 0.5 * sum(slice_enclosure(expr, angle=True, pad=False))
     Y = ia.scale(geom.l2, ia.sin(slice_enclosure(expr, angle=True, pad=False)))
     y = geom.l2 * math.sin(alpha2)

@@ -32,6 +32,7 @@ import numpy as np
 
 from certify.boxes import JOINT, WORKSPACE
 from certify.derive import derive
+from certify.expressions import split_slice
 from certify.labels import decode
 from certify.leaves import CONTRADICTED, STRADDLE, UNDECIDED
 
@@ -145,8 +146,8 @@ def slice_words(text: str | None) -> str:
     """A slice as the user wrote it, spaced: ``"alpha2=asin(1/6)"`` -> ``"alpha2 = asin(1/6)"``."""
     if not text:
         return ""
-    name, _, value = text.partition("=")
-    return f"{name.strip()} = {value.strip()}"
+    name, value = split_slice(text)
+    return f"{name} = {value}"
 
 
 # --- drawing ---------------------------------------------------------------------
@@ -459,7 +460,7 @@ def _arrows(ax, x, y, col, n=3):
 def _joint_slice_of(slice_text: str, geom) -> str:
     """The joint slice holding the images of a workspace slice ``y=EXPR``:
     ``alpha2=asin(EXPR/l2)`` (docs/model.md, fact 4), written as the user wrote y."""
-    expr = slice_text.split("=", 1)[1].strip()
+    expr = split_slice(slice_text)[1]
     try:
         float(expr)
     except ValueError:
@@ -591,7 +592,7 @@ def plot_loop(result: dict, path=None, geom=None, depth: int = 9, zoom: float = 
     az.set_title(f"zoom: the loop of radius {result['radius']:g} around "
                  f"({rc:.4g}, {ac:.4g})", fontsize=10)
     y = result["start_pose"][1]
-    a2text = result["slice"].split("=", 1)[1].strip()
+    a2text = split_slice(result["slice"])[1]
     wm = build_map("workspace", f"y={y!r}", geom=geom, depth=depth)
     x = np.asarray(p["x"], dtype=np.float64)
     u = _unwrapped(p["phi"])

@@ -14,6 +14,7 @@ from dataclasses import replace
 
 from certify.cusps import find_cusps
 from certify.errors import InputError
+from certify.expressions import split_slice
 from certify.geometry import PAPER_JOINT_SLICE, Geometry
 
 from .domains import analyze_map, basic_components, shared_modes
@@ -101,7 +102,7 @@ def analyze(slice_text: str | None = "y=0.5", *, depth: int | None = None,
     if three_d:
         cusp_slice = PAPER_JOINT_SLICE
     else:
-        expr = slice_text.split("=", 1)[1].strip()
+        expr = split_slice(slice_text)[1]
         cusp_slice = f"alpha2=asin(({expr})/({geom.l2!r}))"
     cusps = find_cusps(cusp_slice, geom)
     paper_geom = geom == Geometry()

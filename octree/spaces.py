@@ -8,7 +8,7 @@ import numpy as np
 
 from certify.boxes import ANGLES, COORDS, JOINT, WORKSPACE
 from certify.errors import InputError
-from certify.expressions import parse_value
+from certify.expressions import parse_value, split_slice
 from certify.geometry import Geometry
 
 SPACES = {"workspace": WORKSPACE, "joint": JOINT}
@@ -87,10 +87,7 @@ def make_region(space, slice_text: str | None, geom: Geometry) -> Region:
         keep = [0, 1, 2]
         name = value = None
     else:
-        if "=" not in slice_text:
-            raise InputError(f"slice {slice_text!r} must be NAME=VALUE, e.g. y=0.5 "
-                             "or alpha2=asin(1/6)")
-        name, expr = (s.strip() for s in slice_text.split("=", 1))
+        name, expr = split_slice(slice_text)
         if name not in coords:
             raise InputError(f"cannot slice the {'workspace' if space == WORKSPACE else 'joint'}"
                              f" space at {name!r}; its coordinates are {', '.join(coords)}")

@@ -21,7 +21,7 @@ import numpy as np
 from certify.angles import wrap_angle
 from certify.cusps import find_cusps
 from certify.errors import InputError
-from certify.expressions import parse_value
+from certify.expressions import parse_value, split_slice
 from certify.geometry import Geometry
 from certify.paths import certify_path
 
@@ -78,8 +78,8 @@ def check_path(points, slice_text: str = "y=0.5", geom: Geometry | None = None) 
 
 
 def _slice_y(slice_text: str) -> tuple[str, float]:
-    name, _, expr = (s.strip() for s in (slice_text or "").partition("="))
-    if name != "y" or not expr:
+    name, expr = split_slice(slice_text) if slice_text and "=" in slice_text else ("", "")
+    if name != "y":
         raise InputError("a trajectory lives in a workspace slice y=VALUE, e.g. --slice y=0.5")
     return expr, parse_value(expr)
 

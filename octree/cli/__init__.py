@@ -17,6 +17,7 @@ import sys
 import time
 
 from certify.errors import InputError
+from certify.expressions import split_slice
 from certify.geometry import PAPER_JOINT_SLICE
 
 
@@ -241,7 +242,7 @@ def cmd_derive(args) -> int:
     s = derive(mech).summary()
     fixed = ()
     if args.slice:
-        name, _, value = (t.strip() for t in args.slice.partition("="))
+        name, value = split_slice(args.slice)
         v = mech.variable(name)
         if v not in mech.joints or v.is_angle:
             raise InputError(f"--slice of udom derive fixes a length joint of {mech.name} "
