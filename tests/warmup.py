@@ -27,22 +27,33 @@ def stack(fn):
 def generic():
     """The fast map of any mechanism: interpreted banks (3-RPR, five-bar) and
     compiled row kernels (the RPR-2PRR derived), both spaces."""
+    import numpy as np
+
     from certify.mechanism import load
     from octree.generic import pipeline
+    from octree.regions import mechanism_summary
     for name, joint, ws in (("3rpr", "rho1=17", "phi=0.5"), ("fivebar", None, None),
                             ("rpr2prr", "alpha2=asin(1/6)", "y=0.5")):
         p = pipeline(load(name))
-        p.build_map("joint", joint, depth=3, quiet=True)
-        p.build_map("workspace", ws, depth=3, quiet=True)
+        for space, sl in (("joint", joint), ("workspace", ws)):
+            m = p.build_map(space, sl, depth=3, quiet=True)
+            mechanism_summary(m)                    # regions, aspects, their joins
+            p.point_labels(space, np.atleast_2d(m.region.fixed[:p.mechanism.dof]))
 
 
 @stack
 def paper():
     """The RPR-2PRR's dedicated maps and their certificates."""
     from certify.maps import certify_map
-    from octree import build_map
+    from octree import build_map, point_labels
+    from octree.regions import label_regions, q_aspects, w_aspects
     for space, sl in (("workspace", "y=0.5"), ("joint", "alpha2=asin(1/6)")):
-        certify_map(build_map(space, sl, depth=4))
+        m = build_map(space, sl, depth=4)
+        certify_map(m)
+        label_regions(m)
+        w_aspects(m) if space == "workspace" else q_aspects(m, 1)
+        point_labels(space, m.region.fixed[None, :])
+        m.label_at(m.region.fixed[m.region.axis_index])
     build_map("workspace", None, depth=2)
 
 
@@ -52,8 +63,11 @@ def provers():
     from certify.maps import certify_map
     from certify.mechanism import load
     from octree.generic import pipeline
+    from octree.refine import refine
     for name, sl in (("fivebar", None), ("3rpr", "rho1=17")):
-        certify_map(pipeline(load(name)).build_map("joint", sl, depth=3, quiet=True))
+        m = pipeline(load(name)).build_map("joint", sl, depth=3, quiet=True)
+        certify_map(m)
+    refine(m, levels=1, quiet=True)                 # udom certify --refine
 
 
 @stack
