@@ -412,14 +412,15 @@ def q_aspects(m: Map, sign: int) -> Components:
     return components(m, key, describe)
 
 
-def mechanism_summary(m: Map) -> dict:
+def mechanism_summary(m: Map, regions: Regions | None = None) -> dict:
     """What ``udom map --json`` prints for a map of a mechanism (``m.geom`` a
-    :class:`octree.design.Design`): its leaves, label regions, W-aspects
-    (workspace) or Q-aspects (joint space)."""
+    :class:`octree.design.Design`): its leaves, label regions (``regions``, the
+    map's :func:`label_regions` when given), W-aspects (workspace) or Q-aspects
+    (joint space)."""
     pipe = pipeline(m.geom.mechanism)
     t0 = time.perf_counter()
     sp = m.region.space
-    lr = label_regions(m)
+    lr = label_regions(m) if regions is None else regions
     d = pipe.derivation
     out = {"mechanism": pipe.mechanism.name, "space": m.region.space_name,
            "axes": list(m.region.axes), "slice": m.region.slice_text,

@@ -120,3 +120,17 @@ def test_map_titles_and_headers_say_what_was_mapped(tmp_path, capsys):
     assert "the whole 2D space" in head and "3D" not in head
     m = pipeline(load("fivebar")).build_map("workspace", None, depth=4, mode=1, quiet=True)
     assert "working mode 1 (" in map_title(m)
+
+
+def test_a_mechanism_picture_gets_its_region_ids(tmp_path, monkeypatch, capsys):
+    """udom map --mechanism ... --plot draws the region ids, as the RPR-2PRR's
+    pictures do (the 3-RPR's picture had none): the regions reach the drawing."""
+    import octree.plot
+    seen = {}
+    monkeypatch.setattr(octree.plot, "plot_map",
+                        lambda m, path, regions=None, **kw: seen.update(regions=regions))
+    assert main(["map", "joint", "--mechanism", "fivebar", "--depth", "5", "--json",
+                 "--quiet", "--plot", str(tmp_path / "fb.png")]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert seen["regions"] is not None
+    assert [r.id for r in seen["regions"]] == [r["id"] for r in summary["regions"]]

@@ -194,10 +194,11 @@ def _report_map(args, m, t0=None) -> int:
     from ..design import Design
     describe = None                 # the RPR-2PRR's own legend (its aspects, modes)
     if isinstance(m.geom, Design):
-        from ..regions import mechanism_summary
+        from ..regions import label_regions, mechanism_summary
         with _steps(args, 1, "regions") as step:
             step("regions and aspects")
-            summary, regs = mechanism_summary(m), None
+            lr = label_regions(m)
+            summary, regs = mechanism_summary(m, lr), lr.regions     # ids on the picture
             describe = lambda c: m.geom.decode(m.region.space, c)  # noqa: E731
     else:
         summary, regs = _summary(m, quiet=args.quiet)
