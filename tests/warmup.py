@@ -27,7 +27,6 @@ def stack(fn):
 def generic():
     """The fast map of any mechanism: interpreted banks (3-RPR, five-bar) and
     compiled row kernels (the RPR-2PRR derived), both spaces."""
-    import numpy as np
 
     from certify.mechanism import load
     from octree.generic import pipeline
@@ -38,12 +37,14 @@ def generic():
         for space, sl in (("joint", joint), ("workspace", ws)):
             m = p.build_map(space, sl, depth=3, quiet=True)
             mechanism_summary(m)                    # regions, aspects, their joins
-            p.point_labels(space, np.atleast_2d(m.region.fixed[:p.mechanism.dof]))
+            p.point_labels(space, m.centres()[:4])
 
 
 @stack
 def paper():
     """The RPR-2PRR's dedicated maps and their certificates."""
+    import numpy as np
+
     from certify.maps import certify_map
     from octree import build_map, point_labels
     from octree.regions import label_regions, q_aspects, w_aspects
@@ -52,7 +53,9 @@ def paper():
         certify_map(m)
         label_regions(m)
         w_aspects(m) if space == "workspace" else q_aspects(m, 1)
-        point_labels(space, m.region.fixed[None, :])
+        # points as the tests pass them (a C-contiguous (N, 3) array: another
+        # layout is another specialization, compiled again)
+        point_labels(space, np.tile(m.region.fixed, (4, 1)))
         m.label_at(m.region.fixed[m.region.axis_index])
     build_map("workspace", None, depth=2)
 
