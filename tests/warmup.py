@@ -27,6 +27,7 @@ def stack(fn):
 def generic():
     """The fast map of any mechanism: interpreted banks (3-RPR, five-bar) and
     compiled row kernels (the RPR-2PRR derived), both spaces."""
+    import numpy as np
 
     from certify.mechanism import load
     from octree.generic import pipeline
@@ -37,7 +38,7 @@ def generic():
         for space, sl in (("joint", joint), ("workspace", ws)):
             m = p.build_map(space, sl, depth=3, quiet=True)
             mechanism_summary(m)                    # regions, aspects, their joins
-            p.point_labels(space, m.centres()[:4])
+            p.point_labels(space, np.tile(m.region.fixed[:p.mechanism.dof], (4, 1)))
 
 
 @stack
