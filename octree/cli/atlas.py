@@ -1,5 +1,6 @@
-"""``udom atlas``: its arguments, their checks and the command (the atlas itself
-is :mod:`octree.atlas`)."""
+"""``udom atlas`` and ``udom cells``: their arguments, their checks and the commands
+(the atlas itself is :mod:`octree.atlas`; the certified cells of a design plane
+are :mod:`certify.cells`, written and drawn by :mod:`octree.cells`)."""
 from __future__ import annotations
 
 import json
@@ -66,6 +67,112 @@ def add_parser(sub) -> None:
     # both paths are checked before the command runs (outputs.check_outputs): -o a
     # .parquet in a writable folder, --plot a picture format matplotlib writes
     at.set_defaults(func=cmd_atlas, outputs={"output": ".parquet", "plot": PLOT_FILE})
+    add_cells_parser(sub)        # udom cells: the certified partition of a design plane
+
+
+def add_cells_parser(sub) -> None:
+    """Register ``udom cells`` on the CLI's subparsers."""
+    from certify.cells import DEFAULT_DEPTH as CELLS_DEPTH, MAX_DEPTH
+    ce = sub.add_parser("cells", help="certified cells of a design plane: the curves where "
+                        "the cusp count of a joint slice can change (exact), each cell's "
+                        "count (certified); results to Parquet")
+    ce.add_argument("--mechanism", default=None,
+                    help="built-in name (rpr2prr, the default) or .toml file")
+    ce.add_argument("--vary", required=True,
+                    help="the two parameters of the plane NAME=LO:HI,NAME=LO:HI, e.g. "
+                         "a=0.1:2.2,b=0:3.2")
+    ce.add_argument("--param", default=None,
+                    help="the other parameters, fixed: NAME=VALUE,... (default: the "
+                         "mechanism's)")
+    ce.add_argument("--slice", default=None,
+                    help="the joint slice, an exact value (RPR-2PRR default "
+                         "alpha2=asin(1/6))")
+    ce.add_argument("--depth", default=str(CELLS_DEPTH),
+                    help=f"levels of the quadtree of the plane, 1 to {MAX_DEPTH} "
+                         f"(default {CELLS_DEPTH})")
+    ce.add_argument("--budget", default=None,
+                    help="seconds at most (the boxes stop splitting at half of it, the "
+                         "cells left then are undecided)")
+    ce.add_argument("--max-boxes", default=None,
+                    help="box budget of each cell's cusp search (default: the search's own)")
+    ce.add_argument("-o", "--output", required=True, help="the cells, FILE.parquet")
+    ce.add_argument("--plot", default=None, help="draw the cells to FILE.png (or .pdf, .svg)")
+    ce.add_argument("--json", action="store_true", help="one JSON summary on stdout")
+    ce.add_argument("--quiet", action="store_true", help="no progress bar")
+    ce.set_defaults(func=cmd_cells, outputs={"output": ".parquet", "plot": PLOT_FILE})
+
+
+def cells_from_args(args) -> dict:
+    """Check every input of ``udom cells`` before any computation; the keyword
+    arguments of :func:`octree.cells.run_cells`."""
+    require("pyarrow", "udom cells", "atlas")
+    from certify.cells import MAX_DEPTH, cusp_system, parse_ranges
+    fixed = parse_params(args.param)
+    mech = load(args.mechanism or DEFAULT).with_params(fixed)
+    ranges = parse_ranges(args.vary, mech, fixed)
+    depth = _positive("--depth")(args.depth)
+    if depth > MAX_DEPTH:
+        raise InputError(f"--depth must be at most {MAX_DEPTH}, not {depth}")
+    budget = None
+    if args.budget is not None:
+        try:
+            budget = float(args.budget)
+        except ValueError:
+            raise InputError(f"--budget {args.budget!r} is not a number of seconds")
+        if not budget > 0:
+            raise InputError(f"--budget must be > 0 seconds, not {args.budget}")
+    max_boxes = None if args.max_boxes is None else _positive("--max-boxes")(args.max_boxes)
+    slice_text = args.slice
+    if slice_text is None:
+        if not is_paper_robot(mech):
+            raise InputError("udom cells needs --slice NAME=VALUE, a joint slice of a "
+                             "3-DOF mechanism")
+        slice_text = PAPER_JOINT_SLICE
+    from certify.triple import parse_slice   # numba's kernels: only once the input is read
+    middle = mech.with_params({r.name: str((r.lo + r.hi) / 2) for r in ranges})
+    parse_slice(middle, slice_text)
+    # the exact derivation (a fraction of a second) refuses a structure it does not handle
+    cusp_system(mech, slice_text, tuple(r.name for r in ranges))
+    defaults = dict(load(args.mechanism or DEFAULT).params)
+    mark = tuple(defaults[r.name] for r in ranges)
+    if not all(r.lo <= v <= r.hi for r, v in zip(ranges, mark)):
+        mark = None
+    return dict(mech=mech, slice_text=slice_text, ranges=ranges, depth=depth,
+                budget=budget, max_boxes=max_boxes, output=Path(args.output),
+                plot=args.plot, quiet=args.quiet, mark=mark)
+
+
+def cmd_cells(args) -> int:
+    from ..cells import run_cells
+    kw = cells_from_args(args)
+    summary = run_cells(kw.pop("mech"), kw.pop("slice_text"), kw.pop("ranges"), **kw)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    cells = summary["cells"]
+    certified = sum(c["status"] == "certified" for c in cells)
+    print(f"{summary['file']}: {len(cells)} cells of {', '.join(summary['vary'])} (slice "
+          f"{summary['slice']}, depth {summary['depth']}) in "
+          f"{summary['seconds']['total']:.1f} s: {certified} certified, "
+          f"{len(cells) - certified} undecided"
+          + ("; stopped by --budget" if summary["stopped"] else ""))
+    print("  curves where the count may change, enclosed by the critical boxes:")
+    for c in summary["curves"]:
+        if not c["cleared"]:
+            text = c["polynomial"] if len(c["polynomial"]) <= 60 else \
+                c["polynomial"][:57] + "..."
+            print(f"    {text} = 0  (degree {c['degree']}; {', '.join(c['events'])}; "
+                  f"{c['critical_boxes']} boxes)")
+    cleared = sum(c["cleared"] for c in summary["curves"])
+    print(f"  and {cleared} more factor(s) cleared from every box (a proved sign, or no "
+          "real solution of the cusp system there)")
+    for c in cells:
+        point = ", ".join(f"{k}={v}" for k, v in c["point"].items())
+        what = (f"{c['count']} cusps" if c["count"] is not None
+                else f"undecided ({c['message']})")
+        print(f"  cell {c['id']}: {what} at {point}; area {c['area']:.4g}, "
+              f"{c['boxes']} boxes")
+    return 0
 
 
 def spec_from_args(args) -> AtlasSpec:
