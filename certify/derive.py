@@ -183,6 +183,7 @@ class Reduction:
     definite: bool          # the remaining equation's quadratic part is a sum of squares
     coeffs: tuple           # coefficients of G in var (or in t), lowest first
     dG: object              # dG/dvar (chain rule for phi)
+    linear: tuple = ()      # the equations linear in (x, y) that num / D solves
 
     @property
     def degree(self) -> int:
@@ -506,7 +507,7 @@ def _reductions(m: Mechanism, legs) -> tuple:
         # non-zero on a box); a D that depends on phi is handled piece by piece
         d_joint = uses(D, jv) and not uses(D, ("cos_phi", "sin_phi"))
         out.append(Reduction("phi", G, D, nums, d_joint, definite, coeffs,
-                             diff(G, m, "phi")))
+                             diff(G, m, "phi"), (lin[0], lin[1])))
     else:
         (a, b), e = _lin_coeffs(lin[0], xs)
         jv = [n for v in m.joints for n in var_names(m, v)]

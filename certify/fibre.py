@@ -96,8 +96,8 @@ class Kernels:
 # ints layout: fixed header, then per reduction, then per leg
 H_DOF, H_NRED, H_NLEG, H_DETA, H_JMODES, H_NDISC, H_DISC, H_F, H_NSC, H_SC, H_RED = \
     0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
-R_STRIDE = 11    # var_owner, G, dG, D, num_x, num_y, definite, D_joint, co_start, degree,
-#                  co_grad (or -1)
+R_STRIDE = 13    # var_owner, G, dG, D, num_x, num_y, definite, D_joint, co_start, degree,
+#                  co_grad (or -1), the two equations linear in (x, y) (or -1)
 # the gradient rows of G (then of dG) follow the coefficient rows: co_start + degree + 1;
 # co_grad: the gradient rows of each coefficient (nvar a coefficient), for
 # tan_half_test; -1 where a coefficient holds a pose variable (not a family in
@@ -183,6 +183,9 @@ def pack(d: Derivation, disc_factors=(), sc_factors=()) -> Kernels:
             for k, c in enumerate(cos_):
                 for v in variables:
                     add(f"dco{r}_{k}_{v.name}", diff(c, m, v.name))
+        row[11] = row[12] = -1
+        for j, e in enumerate(red.linear):
+            row[11 + j] = add(f"lin{r}_{j}", e)
         red_rows.extend(row)
     leg_rows = []
     two = 0
@@ -699,67 +702,151 @@ def disc_test(bk, ints, V, M, B, plo, phi):
     return _all_nonzero(bk, ints[H_DISC], ints[H_NDISC], V, M, B, plo, phi)
 
 
-#: a phi piece near a zero of D is handed to the equations when this narrow
+#: a piece of phi that the reduced polynomial leaves undecided is handed to
+#: the equations (:func:`no_singular_solution`) when this narrow (a fraction
+#: of the circle)
 FULL_SYSTEM_WIDTH = 2.0 ** -9
-#: cells of the (x, y) subdivision of one such piece
+#: cells of the quick test's hand-overs (``full = 0``): pieces where D may vanish
+FULL_SYSTEM_QUICK = 3000
+#: cells of the (x, y, phi) subdivision of one such piece. Measured on the
+#: 3-RPR's joint slice rho1 = 17 (two simple roots 0.003 rad apart next to the
+#: angle where the elimination degenerates, joint boxes of the depth-10 map),
+#: pieces of 0.003-0.01 rad take 1,300-1,900 cells (about 1.5 us a cell); a box
+#: that holds a true singular solution (a real double root) spends it all
 FULL_SYSTEM_BUDGET = 3000
 
 
 @jit
-def no_singular_solution(bk, ints, roles, owner, lo, hi, V, plo, phi, W, stack):
+def no_singular_solution(bk, ints, roles, owner, lo, hi, V, r, p0, p1, plo, phi, W, stack,
+                         budget):
     """Prove that the equations have no singular solution (det A = 0) with the
-    pose in the (x, y) domain and the rest of ``V`` (a phi piece, the joints).
+    pose in the (x, y) domain, reduction ``r``'s angle in ``[p0, p1]`` and the
+    joints of ``V``.
 
-    Subdivides (x, y): a cell is done when one equation F_i excludes 0 on it
-    (no solution) or det A does (no singular one). This decides the pieces the
+    Subdivides (x, y, phi): a cell is done when one equation F_i excludes 0 on
+    it (no solution) or det A does (no singular one). This decides the pieces the
     reduced polynomial cannot: where D vanishes, G has double roots that are
-    not solutions, while the mechanism's count changes only at a singular
-    solution (its solutions move continuously otherwise, and stay in the
-    bounded pose domain). ``W`` (as ``V``) and ``stack`` (at least 2 x 4:
-    its depth bounds the search) are scratch.
+    not solutions, and where D is small two simple roots of G lie closer than
+    a joint box moves them (G' = +-D det A at a root), while the mechanism's
+    count changes only at a singular solution (its solutions move
+    continuously otherwise, and stay in the bounded pose domain). A cell is
+    split along its widest side, phi's width counted as an arc of radius
+    ``(hi[0] - lo[0]) / 20`` (at least 1): the rejected alternative, (x, y)
+    alone with phi kept whole, failed on pieces of 0.01 rad of the 3-RPR
+    (each F_i's zero set thickened by the piece, det A vanishing inside).
+    Where D excludes 0 on a cell's phi, the cell's (x, y) is first cut to
+    the enclosure of ``num / D`` (Cramer's rule on the linear equations,
+    which every solution satisfies): an empty cut is a cell without solution.
+    The linear equations are tried before the mechanism's own: a cell off
+    either thick line is done at once.
+    ``W`` (as ``V``) and ``stack`` (at least 2 x 6: its depth bounds the
+    search) are scratch; ``budget`` bounds the cells.
     """
+    o = H_RED + r * R_STRIDE
+    var = ints[o]
     W[:, :] = V
     stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = lo[0], hi[0], lo[1], hi[1]
+    stack[0, 4], stack[0, 5] = p0, p1
+    # an interpreted bank's power table once a cell and only to the degree of
+    # these polynomials (the equations and det A): bank_value would build it
+    # to the bank's degree (24 for the 3-RPR) for each of them
+    dloc = 0
+    for k in range(ints[H_DOF] + 6):
+        if k < ints[H_DOF]:
+            kk = ints[H_F] + k
+        elif k == ints[H_DOF]:
+            kk = ints[H_DETA]
+        elif k < ints[H_DOF] + 4:
+            kk = ints[o + 3 + k - ints[H_DOF] - 1]    # D, num_x, num_y
+        else:
+            kk = ints[o + 11 + k - ints[H_DOF] - 4]   # the linear equations
+        if kk < 0:
+            continue
+        for t in range(bk[3][kk], bk[3][kk + 1]):
+            for j in range(bk[0].shape[1]):
+                dloc = max(dloc, bk[0][t, j])
     n = 1
     used = 0
     rx = role_row(roles, owner, 0, ROLE_LENGTH)
     ry = role_row(roles, owner, 1, ROLE_LENGTH)
-    wmin = (hi[0] - lo[0]) * 2.0 ** -20
+    # no cell narrower than a sixteenth of the joint box's widest side: the
+    # equations' zero sets are that thick over the joints, so a finer cell
+    # decides nothing a coarser one did not (it only spent the budget of a
+    # box that holds a singular solution)
+    wq = 0.0
+    for j in range(ints[H_DOF], 2 * ints[H_DOF]):
+        rr = role_row(roles, owner, j, ROLE_LENGTH)
+        if rr >= 0:
+            wq = max(wq, V[rr, 1] - V[rr, 0])
+    wmin = max((hi[0] - lo[0]) * 2.0 ** -20, wq / 16.0)
+    scale = max(1.0, (hi[0] - lo[0]) / 20.0)
     while n > 0:
         n -= 1
         x0, x1, y0, y1 = stack[n, 0], stack[n, 1], stack[n, 2], stack[n, 3]
+        a0, a1 = stack[n, 4], stack[n, 5]
         used += 1
-        if used > FULL_SYSTEM_BUDGET:
+        if used > budget:
             return False
         W[rx, 0], W[rx, 1] = x0, x1
         W[ry, 0], W[ry, 1] = y0, y1
+        set_variable(W, roles, owner, var, a0, a1)
+        if bk[8] == 0:
+            ia.power_table(W[:, 0], W[:, 1], dloc, plo, phi)
+        D = _value(bk, ints[o + 3], W, plo, phi)
+        if D[0] > 0.0 or D[1] < 0.0:
+            for j in range(2):
+                if ints[o + 4 + j] < 0:
+                    continue
+                e = ia.div(_value(bk, ints[o + 4 + j], W, plo, phi), D)
+                rr = rx if j == 0 else ry
+                W[rr, 0], W[rr, 1] = max(W[rr, 0], e[0]), min(W[rr, 1], e[1])
+            if W[rx, 0] > W[rx, 1] or W[ry, 0] > W[ry, 1]:
+                continue
+            if W[rx, 0] > x0 or W[rx, 1] < x1 or W[ry, 0] > y0 or W[ry, 1] < y1:
+                x0, x1, y0, y1 = W[rx, 0], W[rx, 1], W[ry, 0], W[ry, 1]
+                stack[n, 0], stack[n, 1], stack[n, 2], stack[n, 3] = x0, x1, y0, y1
+                if bk[8] == 0:
+                    ia.power_table(W[:, 0], W[:, 1], dloc, plo, phi)
         done = False
-        for i in range(ints[H_DOF]):
-            f = bank_value(bk, ints[H_F] + i, W, plo, phi)
+        # the linear equations first: their enclosure over a cell is tight
+        # (no repeated variable), a cell off either thick line has no solution
+        for i in range(ints[H_DOF] + 2):
+            kk = ints[o + 11 + i] if i < 2 else ints[H_F] + i - 2
+            if kk < 0:
+                continue
+            f = _value(bk, kk, W, plo, phi)
             if f[0] > 0.0 or f[1] < 0.0:
                 done = True
                 break
         if not done:
-            da = bank_value(bk, ints[H_DETA], W, plo, phi)
+            da = _value(bk, ints[H_DETA], W, plo, phi)
             done = da[0] > 0.0 or da[1] < 0.0
         if done:
             continue
-        if max(x1 - x0, y1 - y0) < wmin or n + 2 > stack.shape[0]:
+        wx, wy, wa = x1 - x0, y1 - y0, (a1 - a0) * scale
+        if max(wx, wy) < wmin or n + 2 > stack.shape[0]:
             return False
-        if x1 - x0 >= y1 - y0:
-            xm = 0.5 * (x0 + x1)
-            stack[n, 0], stack[n, 1], stack[n, 2], stack[n, 3] = x0, xm, y0, y1
-            stack[n + 1, 0], stack[n + 1, 1], stack[n + 1, 2], stack[n + 1, 3] = xm, x1, y0, y1
+        if wa >= wx and wa >= wy:
+            m = 0.5 * (a0 + a1)
+            stack[n, 4], stack[n, 5] = a0, m
+            stack[n + 1, :4] = stack[n, :4]
+            stack[n + 1, 4], stack[n + 1, 5] = m, a1
+        elif wx >= wy:
+            m = 0.5 * (x0 + x1)
+            stack[n, 1] = m
+            stack[n + 1, :] = stack[n, :]
+            stack[n + 1, 0], stack[n + 1, 1] = m, x1
         else:
-            ym = 0.5 * (y0 + y1)
-            stack[n, 0], stack[n, 1], stack[n, 2], stack[n, 3] = x0, x1, y0, ym
-            stack[n + 1, 0], stack[n + 1, 1], stack[n + 1, 2], stack[n + 1, 3] = x0, x1, ym, y1
+            m = 0.5 * (y0 + y1)
+            stack[n, 3] = m
+            stack[n + 1, :] = stack[n, :]
+            stack[n + 1, 2], stack[n + 1, 3] = m, y1
         n += 2
     return True
 
 
 @jit
-def fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B):
+def fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B, full):
     """Is the DKP count (per det A sign, and per mode) constant over the joint box in V?
 
     Tries each admissible reduction: one whose degeneracy factor D is
@@ -767,9 +854,13 @@ def fibre_test(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
     (nvar x 2) is the box of every mechanism variable when the joints are
     known as a box (the centred form is then used), or has a NaN first row
     when the joints come from the inverse kinematics (natural form only).
+    ``full``: the cells each hand-over to the equations may take
+    (:func:`no_singular_solution`); 0 for the quick test, which hands over only
+    the pieces where D may vanish (with :data:`FULL_SYSTEM_QUICK` cells) and
+    refuses the others at once.
     """
     return fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B,
-                         fibre_work(V, B))
+                         fibre_work(V, B), full)
 
 
 @jit
@@ -780,7 +871,8 @@ def fibre_work(V, B):
     0-3. :func:`fibre_test_in`'s box (as ``B``), midpoint and piece (as ``V``)
          and its stack of pieces;
     4-5. the pose on a piece (as ``V``; :func:`_piece_ok`, then
-         :func:`no_singular_solution`) and the latter's stack of cells;
+         :func:`no_singular_solution`) and the latter's stack of (x, y, phi)
+         cells;
     6-8. :func:`det_a_over_pose`'s: the pose box's centre (:func:`ik_box`), the
          joints' box (dof x 2) and the midpoint enclosures it returns;
     9-14. :func:`tan_half_test`'s coefficient rows (two charts), directions,
@@ -788,7 +880,7 @@ def fibre_work(V, B):
           the box and centre of :func:`_det_a_nonzero`.
     """
     return (np.empty_like(B), np.empty_like(V), np.empty_like(V),
-            np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 4)),
+            np.empty((64 + FIBRE_PIECES, 2)), np.empty_like(V), np.empty((64, 6)),
             np.empty_like(V), np.empty((B.shape[0] // 2, 2)), np.empty_like(V),
             np.zeros((2, 3 + 2 * B.shape[0], uv.MAX_COEFFS, 2)), np.empty((B.shape[0], 2)),
             np.empty((TAN_HALF_LEFTOVERS, 2)), np.empty((TAN_HALF_ROOTS, 2)),
@@ -796,7 +888,8 @@ def fibre_work(V, B):
 
 
 @jit
-def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B, fw):
+def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, B, fw,
+                  full):
     """:func:`fibre_test` with its scratch ``fw`` (:func:`fibre_work`) given,
     for a caller that tests many boxes (no allocation per box)."""
     for r in range(ints[H_NRED]):
@@ -806,7 +899,7 @@ def fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budg
             if not (D[0] > 0.0 or D[1] < 0.0):
                 continue
         if _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B,
-                      fw):
+                      fw, full):
             return True
     return False
 
@@ -822,7 +915,7 @@ TAN_HALF_ROOTS = 32
 
 
 @jit
-def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw):
+def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw, full):
     """The fibre test in the reduced variable alone: no real double root of G.
 
     Reduction ``r``'s coefficients ``c_k`` (of ``t = tan(phi/2)``, or of the
@@ -856,10 +949,13 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
     square factor of its discriminant), or two close roots that no joint box
     of the map separates. The pieces of ``t`` that stay undecided down to
     :data:`TAN_HALF_LEFTOVER` are kept (at most :data:`TAN_HALF_LEFTOVERS`):
-    each is turned into its range of the reduced variable, refused at once
-    if D excludes 0 there (no other test can do better: the box is most
-    likely on a true boundary), else handed to the trivariate pieces and the
-    equations (:func:`_pieces`) with the rest of ``budget``. The proofs
+    each is turned into its range of the reduced variable and handed to the
+    trivariate pieces and the equations (:func:`_pieces`) with the rest of
+    ``budget``, also where D excludes 0 on it: the rejected alternative,
+    refusing those at once as "most likely a true boundary", left a band of
+    the 3-RPR's slice rho1 = 17 unproved at every depth (rho2 in
+    [15.55, 15.87] at rho3 = 3, two roots 0.002-0.01 rad apart by phi =
+    0.034, where D vanishes, with no label change). The proofs
     combine: every point of the circle lies in a piece where G has no root,
     one simple root, or no singular solution. ``fw``: :func:`fibre_work`.
     """
@@ -944,21 +1040,23 @@ def tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, 
                                plo, phi, fw[13], fw[14]):
             continue
         u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
-                    roots[e, 0], roots[e, 1], 2, hi[var] - lo[var], budget)
+                    roots[e, 0], roots[e, 1], 2, hi[var] - lo[var], budget, full)
         if u < 0:
             return False
         budget -= u
     if nleft == 0:
         return True
-    W[:, :] = V
-    for e in range(nleft):
-        set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
-        D = bank_value(bk, ints[o + 3], W, plo, phi)
-        if D[0] > 0.0 or D[1] < 0.0:
-            return False
+    if full == 0:
+        # the quick test: a leftover where D excludes 0 is refused at once
+        W[:, :] = V
+        for e in range(nleft):
+            set_variable(W, roles, owner, var, left[e, 0], left[e, 1])
+            D = bank_value(bk, ints[o + 3], W, plo, phi)
+            if D[0] > 0.0 or D[1] < 0.0:
+                return False
     for e in range(nleft):
         u = _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, False, centred, fw,
-                    left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget)
+                    left[e, 0], left[e, 1], 2, hi[var] - lo[var], budget, full)
         if u < 0:
             return False
         budget -= u
@@ -1030,7 +1128,8 @@ def _legs_proved(bk, ints, W, plo, phi):
 
 
 @jit
-def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B, fw):
+def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget, r, B, fw,
+               full):
     o = H_RED + r * R_STRIDE
     var = ints[o]
     centred = not math.isnan(B[0, 0])
@@ -1049,7 +1148,8 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
     # gave the five-bar's workspace the joins its aspects need (measured: with
     # this test its mode (+,+) kept more proved leaves but two regions apart)
     if ints[o + 10] >= 0 and not check_modes:
-        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw)
+        return tan_half_test(bk, ints, roles, owner, lo, hi, r, V, M, B, plo, phi, budget, fw,
+                             full)
     W[:, :] = V
     if ints[H_DOF] == 2:
         # a length: no root may reach the ends of its domain
@@ -1059,12 +1159,12 @@ def _fibre_one(bk, ints, roles, owner, lo, hi, V, plo, phi, check_modes, budget,
             if not (g[0] > 0.0 or g[1] < 0.0):
                 return False
     return _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw,
-                   a, b, FIBRE_PIECES, b - a, budget) >= 0
+                   a, b, FIBRE_PIECES, b - a, budget, full) >= 0
 
 
 @jit
 def _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred, fw, a, b,
-            npieces, span, budget):
+            npieces, span, budget, full):
     """The fibre test's pieces of the reduced variable over ``[a, b]``
     (:func:`_piece_ok`, then the equations near a zero of D): the pieces used,
     negative when it failed. ``span`` is the variable's whole range (the
@@ -1096,9 +1196,13 @@ def _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred
                             centred, fw[4])
         if verdict == 1:
             continue
-        if verdict == 2 and p1 - p0 < FULL_SYSTEM_WIDTH * span:
-            if no_singular_solution(bk, ints, roles, owner, lo, hi, W, plo, phi, fw[4],
-                                    fw[5]):
+        if p1 - p0 < FULL_SYSTEM_WIDTH * span and (verdict == 2 or full > 0) and \
+                ints[H_DOF] == 3 and not check_modes:
+            # the reduced polynomial cannot decide this piece: a zero of D
+            # (verdict 2), or two simple roots closer than the joint box moves
+            # them; the equations can (:func:`no_singular_solution`)
+            if no_singular_solution(bk, ints, roles, owner, lo, hi, W, r, p0, p1, plo, phi,
+                                    fw[4], fw[5], full if full > 0 else FULL_SYSTEM_QUICK):
                 continue
             return -used
         if p1 - p0 < FIBRE_MIN_WIDTH * span or n + 2 > stack.shape[0]:
@@ -1111,7 +1215,8 @@ def _pieces(bk, ints, roles, owner, lo, hi, r, V, plo, phi, check_modes, centred
 
 
 @jit
-def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, plo, phi, fw):
+def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, plo, phi, fw,
+                    full):
     """The fibre test (:func:`fibre_test`) over the joint box ``[blo, bhi]``.
 
     ``bk, ints, roles, owner``: a mechanism's packed kernels (:func:`pack`,
@@ -1132,4 +1237,5 @@ def joint_box_fibre(bk, ints, roles, owner, dlo, dhi, budget, blo, bhi, V, B, pl
     for j in range(ndof):
         set_variable(V, roles, owner, ndof + j, blo[j], bhi[j])
         B[ndof + j, 0], B[ndof + j, 1] = blo[j], bhi[j]
-    return fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False, budget, B, fw)
+    return fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False, budget, B, fw,
+                         full)

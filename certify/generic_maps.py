@@ -245,7 +245,7 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
             if not ok and not (ints[fb.H_NDISC] > 0 and _disc_changes(
                     bk, ints, roles, owner, ndof, blo, bhi, axes, W, plo, phi, odd)):
                 ok = fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, False,
-                                      budget, B, fw)
+                                      budget, B, fw, fb.FULL_SYSTEM_BUDGET)
             if ok:
                 out[0] = 1
                 for j in range(3):
@@ -316,7 +316,7 @@ def _jt_leaf(bk, ints, roles, owner, dlo, dhi, msign, ndof, llo, lhi, axes, K, b
             B[:, :] = 0.0
             _set_joints(roles, owner, ndof, blo, bhi, V, M, B)
             if k > 0 and fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi,
-                                          False, budget, B, fw):
+                                          False, budget, B, fw, 0):
                 _block(res, K, k, c, n, 1)
             elif k < K:
                 top = _push_children(stack, top, k, c, n)
@@ -385,7 +385,7 @@ def _ws_node(bk, ints, roles, owner, dlo, dhi, branches, ndof, blo, bhi, V, plo,
     if not finite:
         B[0, 0] = math.nan      # natural form only
     if fb.fibre_test_in(bk, ints, roles, owner, dlo, dhi, V, plo, phi, strong and not jm,
-                        budget, B, fw):
+                        budget, B, fw, 0):
         out[2] = 2 if (strong or jm) else 1
 
 

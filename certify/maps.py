@@ -168,7 +168,7 @@ def _jt_decide(s0, s1, s2, blo, bhi, g, kb, work, fbk, fints, froles, fowner, fd
         s1 = sin_open_sign((blo[2], bhi[2]))
     if s2 == 0 and fbudget > 0 and not _disc_changes(blo, bhi, g, kb, work, fs[4]):
         if fb.joint_box_fibre(fbk, fints, froles, fowner, fdlo, fdhi, fbudget, blo, bhi,
-                              fs[0], fs[1], fs[2], fs[3], fs[5]):
+                              fs[0], fs[1], fs[2], fs[3], fs[5], 0):
             s2 = FIBRE
     return s0, s1, s2
 

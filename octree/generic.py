@@ -287,9 +287,12 @@ def _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, p, ndof,
 # --- box classification --------------------------------------------------------
 @jit
 def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V, plo, phi,
-              B, X, M, fw):
-    """The proven bits of one box; ``X`` (ndof x 2), ``M`` (as ``V``) and ``fw``
-    (:func:`certify.fibre.fibre_work`) scratch."""
+              B, X, M, fw, pw, q):
+    """The proven bits of one box; ``X`` (ndof x 2), ``M`` (as ``V``), ``fw``
+    (:func:`certify.fibre.fibre_work`), ``pw`` (:func:`point_work`) and ``q``
+    (ndof) scratch. A joint box the quick fibre test leaves open gets the long
+    one (its hand-overs to the equations) where a grid of its points has one
+    DKP count (:func:`_counts_agree`)."""
     if space == WORKSPACE:
         for j in range(ndof):
             X[j, 0], X[j, 1] = blo[j], bhi[j]
@@ -307,7 +310,7 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
             B[0, 0] = math.nan   # natural form only
         budget = fb.FIBRE_FALLBACK_BUDGET if ints[fb.H_NSC] > 0 else fb.FIBRE_BUDGET
         if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi,
-                            ints[fb.H_JMODES] == 0, budget, B, fw):
+                            ints[fb.H_JMODES] == 0, budget, B, fw, 0):
             return W_FULL
         return W_REACH | W_SP
     for j in range(ndof):
@@ -327,9 +330,50 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
     # boxes at 8 % more time a box (measured there only); the certifier still
     # tries them first
     if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B,
-                        fw):
+                        fw, 0):
+        bits |= J_DKP
+    elif _counts_agree(bk, ints, roles, owner, lo, hi, blo, bhi, ndof, pw, q) and \
+            fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False,
+                             fb.FIBRE_BUDGET, B, fw, fb.FULL_SYSTEM_BUDGET):
         bits |= J_DKP
     return bits
+
+
+@jit
+def _counts_agree(bk, ints, roles, owner, lo, hi, blo, bhi, ndof, pw, q):
+    """Do the points of a 3 x 3 (x 3) grid over the box (corners, edge and face
+    midpoints, centre) have one DKP count (float point labels)?
+
+    Decides only whether the fibre test gets its long hand-overs to the
+    equations (``full`` of :func:`certify.fibre.fibre_test`), never a proof:
+    a box where the quick test failed and these counts differ holds a true
+    boundary, where the long test would spend its whole budget. The corners
+    alone let through the boxes that a thin lobe crosses twice (measured on
+    the 3-RPR's slice rho1 = 17: 1,079 long tests failed at depth 10, 6.7 ms
+    each, most of them on the thin lobes by (5, 5)).
+    """
+    v = pw[0]
+    first = -1
+    for p_ in range(3 ** ndof):
+        code = p_
+        dup = False
+        for j in range(ndof):
+            k = code % 3
+            code //= 3
+            if k > 0 and blo[j] == bhi[j]:
+                dup = True
+            q[j] = blo[j] + 0.5 * k * (bhi[j] - blo[j])
+        if dup:
+            continue
+        v[:] = 0.0
+        for j in range(ndof):
+            fill_point(v, roles, owner, ndof + j, q[j])
+        n = _solutions(bk, ints, roles, owner, lo, hi, v, pw)
+        if first < 0:
+            first = n
+        elif n != first:
+            return False
+    return True
 
 
 @jit
@@ -361,10 +405,12 @@ def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owne
         X = np.empty((ndof, 2))
         M = np.empty((nv, 2))
         fw = fb.fibre_work(V, B)
+        pw = point_work(ints, nv)
+        q = np.empty(ndof)
         for i in range(blk * 256, min(n, (blk + 1) * 256)):
             box_at(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             proven[i] = _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi,
-                                  ndof, V, plo, phi, B, X, M, fw)
+                                  ndof, V, plo, phi, B, X, M, fw, pw, q)
 
 
 @pjit
