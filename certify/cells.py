@@ -117,7 +117,7 @@ from .derive import (coefficients_in, det, diff, derive, factor_text, linear_in,
                      substitute_xy, tan_half, trig, uses)
 from .errors import InputError
 from .expressions import parse_value, split_slice
-from .mechanism import (Mechanism, cos_name, eval_number, exact_number,
+from .mechanism import (Mechanism, cos_name, eval_number, exact_number, parse_vary_terms,
                         parse_polynomial, reduce_trig, sin_name)
 
 #: default quadtree depth of the design rectangle (1024 x 1024 finest boxes)
@@ -175,21 +175,8 @@ def parse_ranges(text: str, mech: Mechanism, fixed=()) -> tuple:
     if not text or not str(text).strip():
         raise InputError("--vary needs two parameters NAME=LO:HI, e.g. "
                          "--vary a=0.1:2.2,b=0:3.2")
-    known = [k for k, _ in mech.params]
     out = []
-    for part in str(text).split(","):
-        part = part.strip()
-        name, eq, rng = (s.strip() for s in part.partition("="))
-        bits = rng.split(":")
-        if not eq or not name or len(bits) != 2:
-            raise InputError(f"--vary {part!r} is not NAME=LO:HI, e.g. a=0.1:2.2")
-        if name not in known:
-            raise InputError(f"--vary: unknown parameter {name!r} of {mech.name}; its "
-                             f"parameters are {', '.join(known)}")
-        if name in fixed:
-            raise InputError(f"--vary {name} and --param {name}: give it once")
-        if any(r.name == name for r in out):
-            raise InputError(f"--vary names {name} twice")
+    for part, name, bits in parse_vary_terms(text, mech, fixed, 2, "NAME=LO:HI, e.g. a=0.1:2.2"):
         lo, hi = exact_number(bits[0]), exact_number(bits[1])
         if not lo < hi:
             raise InputError(f"--vary {part!r}: the range needs LO < HI")

@@ -736,6 +736,36 @@ def load(spec: str | None = None) -> Mechanism:
     return Mechanism.from_dict(data, source)
 
 
+def parse_vary_terms(text: str, mech: Mechanism, fixed, fields: int, form: str) -> list:
+    """The terms of a ``--vary`` text, ``NAME=F1:...:Fn`` separated by commas:
+    ``[(part, name, [field, ...]), ...]``, each name a parameter of ``mech``,
+    not in ``fixed`` (the names of ``--param``) and given once; ``form`` (such
+    as ``"NAME=LO:HI, e.g. a=0.1:2.2"``) names the shape in the message of a
+    malformed term. The one reader of the atlas's grid and of the cells' ranges
+    (:func:`octree.atlas.parse_vary`, :func:`certify.cells.parse_ranges`).
+
+    >>> parse_vary_terms("a=1:2", load(), (), 2, "NAME=LO:HI")
+    [('a=1:2', 'a', ['1', '2'])]
+    """
+    known = [k for k, _ in mech.params]
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        name, eq, rng = (s.strip() for s in part.partition("="))
+        bits = rng.split(":")
+        if not eq or not name or len(bits) != fields:
+            raise InputError(f"--vary {part!r} is not {form}")
+        if name not in known:
+            raise InputError(f"--vary: unknown parameter {name!r} of {mech.name}; its "
+                             f"parameters are {', '.join(known)}")
+        if name in fixed:
+            raise InputError(f"--vary {name} and --param {name}: give it once")
+        if any(n == name for _, n, _ in out):
+            raise InputError(f"--vary names {name} twice")
+        out.append((part, name, bits))
+    return out
+
+
 def parse_params(text: str | None) -> dict:
     """``"a=1,b=3/2"`` -> ``{"a": "1", "b": "3/2"}`` (checked by :meth:`Mechanism.with_params`)."""
     out = {}

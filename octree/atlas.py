@@ -62,7 +62,7 @@ from itertools import islice, product
 from pathlib import Path
 
 from certify.errors import InputError
-from certify.mechanism import DEFAULT, Mechanism, exact_number, load
+from certify.mechanism import DEFAULT, Mechanism, exact_number, load, parse_vary_terms
 
 #: file format version, in each file's schema metadata
 FORMAT = 1
@@ -120,22 +120,9 @@ def parse_vary(text: str, mech: Mechanism, fixed=()) -> tuple:
     """
     if not text or not text.strip():
         raise InputError("--vary needs NAME=START:STOP:COUNT, e.g. --vary a=0.25:2:40")
-    known = [k for k, _ in mech.params]
     axes = []
-    for part in text.split(","):
-        part = part.strip()
-        name, eq, rng = (s.strip() for s in part.partition("="))
-        bits = rng.split(":")
-        if not eq or not name or len(bits) != 3:
-            raise InputError(f"--vary {part!r} is not NAME=START:STOP:COUNT, e.g. "
-                             "a=0.25:2:40")
-        if name not in known:
-            raise InputError(f"--vary: unknown parameter {name!r} of {mech.name}; its "
-                             f"parameters are {', '.join(known)}")
-        if name in fixed:
-            raise InputError(f"--vary {name} and --param {name}: give it once")
-        if any(a.name == name for a in axes):
-            raise InputError(f"--vary names {name} twice")
+    for part, name, bits in parse_vary_terms(text, mech, fixed, 3,
+                                             "NAME=START:STOP:COUNT, e.g. a=0.25:2:40"):
         start, stop = exact_number(bits[0]), exact_number(bits[1])
         try:
             count = int(bits[2])
