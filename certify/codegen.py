@@ -117,7 +117,8 @@ class of the enclosure (:func:`sign_class`: a single float >= 0 or < 0,
 ``lo >= 0``, ``hi <= 0``, either sign), which is part of the kernel's key
 with the exponents, so one kernel serves every bank of one pattern and
 classes (every geometry of a mechanism, every value of a slice) and the
-safe magnitude ``M`` is the bank's own. Each is exported as a cached
+safe magnitude ``M`` is the bank's own; a row kernel assumes either sign of
+every coefficient and serves every bank of its pattern (:func:`kernel_class`). Each is exported as a cached
 ``numba.cfunc``, whose Numba type is a first-class function type: the box
 tests (:func:`certify.boxes.box_kernels`, :func:`certify.fibre.bank_args`)
 take it as an argument and are compiled once for all kernels. A one-box or
@@ -228,17 +229,18 @@ def _rdnp(typingctx, x):
 #   ("c", lo, hi)       a constant enclosure
 #   ("m", a, b)         a * b
 #   ("s", a, b)         a + b
-def _terms(bank, k, runtime=False):
+def _terms(bank, k, runtime=False, kind="runtime"):
     """Polynomial ``k`` of a bank as a list of (exponent tuple, clo, chi, coef).
 
-    ``runtime``: each coefficient is a representative of its sign class
-    (:func:`sign_class`) and the tuple ends with the term's row in the bank,
-    the index of its enclosure in the kernel's coefficient array.
+    ``runtime``: each coefficient is a representative of its class for a
+    kernel of ``kind`` (:func:`kernel_class`) and the tuple ends with the
+    term's row in the bank, the index of its enclosure in the kernel's
+    coefficient array.
     """
     a, b = int(bank.offsets[k]), int(bank.offsets[k + 1])
     if runtime:
         return [(tuple(int(e) for e in bank.exps[i]),
-                 *_REPRESENTATIVE[sign_class(bank.clo[i], bank.chi[i])], 0.0, i)
+                 *_REPRESENTATIVE[kernel_class(kind, bank.clo[i], bank.chi[i])], 0.0, i)
                 for i in range(a, b)]
     return [(tuple(int(e) for e in bank.exps[i]), float(bank.clo[i]), float(bank.chi[i]),
              float(bank.coef[i])) for i in range(a, b)]
@@ -257,6 +259,23 @@ def sign_class(lo, hi) -> int:
     if hi <= 0.0:
         return 3
     return 4
+
+
+def kernel_class(kind: str, lo, hi) -> int:
+    """The class a runtime kernel of ``kind`` assumes of a coefficient [lo, hi].
+
+    One-box and block kernels (``"runtime"``, ``"block"``: the RPR-2PRR's box
+    tests, :mod:`certify.boxes`) take :func:`sign_class`. Row kernels
+    (``"rows"``: the fibre test of every mechanism, :mod:`certify.fibre`) take
+    class 4, either sign, for every coefficient: the kernel depends on the
+    exponents alone, so every design of a mechanism with the same terms shares
+    it (25 designs of the RPR-2PRR in both spaces: 5 row kernels against 31
+    with sign classes, each 10-30 s to compile). The rejected alternative, sign
+    classes, saved no measurable time (the derived RPR-2PRR's joint and
+    workspace slices at depth 10 took 2.06 s and 1.31 s with them, 2.03 s and
+    1.23 s without: a product's four end products cost selects, not branches).
+    """
+    return 4 if kind == "rows" else sign_class(lo, hi)
 
 
 # a coefficient of each class, for the emitter's sign decisions (_scale, _nonneg):
@@ -980,7 +999,7 @@ def generate_row_source(bank, *, key=""):
         "    m = cf[2 * NT]",
     ]
     for k in range(npoly):
-        terms = _terms(bank, k, runtime=True)
+        terms = _terms(bank, k, runtime=True, kind="rows")
         src.append(f"    {'if' if k == 0 else 'elif'} k == {k}:")
         if not terms:
             src += ["        out[0] = 0.0", "        out[1] = 0.0", "        return 0"]
@@ -1081,13 +1100,14 @@ def generate_block_source(bank, *, key=""):
 def runtime_key(bank, kind: str = "runtime") -> str:
     """SHA-256 (hex, 24 digits) of what a runtime kernel depends on: its kind
     (``"runtime"``, ``"rows"`` or ``"block"``), names, exponents, offsets, the coefficients'
-    sign classes, the generator."""
+    classes (:func:`kernel_class`), the generator."""
     h = hashlib.sha256()
     for part in (kind, repr(bank.names), numba.__version__, sys.version,
                  repr((PHI, ETA))):
         h.update(part.encode())
         h.update(b"\0")
-    classes = np.array([sign_class(a, b) for a, b in zip(bank.clo, bank.chi)], dtype=np.int8)
+    classes = np.array([kernel_class(kind, a, b) for a, b in zip(bank.clo, bank.chi)],
+                       dtype=np.int8)
     for a in (np.ascontiguousarray(bank.exps, dtype=np.int64),
               np.ascontiguousarray(bank.offsets, dtype=np.int64), classes):
         h.update(repr(a.shape).encode())

@@ -287,12 +287,12 @@ def _point_code(space, bk, ints, roles, owner, lo, hi, branches, msign, p, ndof,
 # --- box classification --------------------------------------------------------
 @jit
 def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V, plo, phi,
-              B, X, M, fw, pw, q):
+              B, X, M, fw, pw, q, long):
     """The proven bits of one box; ``X`` (ndof x 2), ``M`` (as ``V``), ``fw``
     (:func:`certify.fibre.fibre_work`), ``pw`` (:func:`point_work`) and ``q``
     (ndof) scratch. A joint box the quick fibre test leaves open gets the long
-    one (its hand-overs to the equations) where a grid of its points has one
-    DKP count (:func:`_counts_agree`)."""
+    one (its hand-overs to the equations, ``long`` cells: :func:`long_budget`)
+    where a grid of its points has one DKP count (:func:`_counts_agree`)."""
     if space == WORKSPACE:
         for j in range(ndof):
             X[j, 0], X[j, 1] = blo[j], bhi[j]
@@ -332,9 +332,9 @@ def _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi, ndof, V
     if fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False, fb.FIBRE_BUDGET, B,
                         fw, 0):
         bits |= J_DKP
-    elif _counts_agree(bk, ints, roles, owner, lo, hi, blo, bhi, ndof, pw, q) and \
-            fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False,
-                             fb.FIBRE_BUDGET, B, fw, fb.FULL_SYSTEM_BUDGET):
+    elif long > 0 and _counts_agree(bk, ints, roles, owner, lo, hi, blo, bhi, ndof, pw, q) \
+            and fb.fibre_test_in(bk, ints, roles, owner, lo, hi, V, plo, phi, False,
+                                 fb.FIBRE_BUDGET, B, fw, long):
         bits |= J_DKP
     return bits
 
@@ -392,7 +392,7 @@ def _modes_ok(bk, ints, V, plo, phi):
 
 @pjit
 def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, lo, hi,
-              branches, ndof, proven):
+              branches, ndof, long, proven):
     n = coords.shape[0]
     nv = roles.shape[0]
     for blk in prange((n + 255) // 256):
@@ -410,7 +410,7 @@ def _classify(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owne
         for i in range(blk * 256, min(n, (blk + 1) * 256)):
             box_at(coords, i, level, rlo, rhi, axes, fixed, blo, bhi, c)
             proven[i] = _box_bits(space, bk, ints, roles, owner, lo, hi, branches, blo, bhi,
-                                  ndof, V, plo, phi, B, X, M, fw, pw, q)
+                                  ndof, V, plo, phi, B, X, M, fw, pw, q, long)
 
 
 @pjit
@@ -437,6 +437,30 @@ def _codes(coords, level, rlo, rhi, axes, fixed, space, bk, ints, roles, owner, 
                 corner(c, blo, bhi, axes, k, p)
                 m = add_distinct(out[i], m, _point_code(space, bk, ints, roles, owner, lo, hi,
                                                         branches, msign, p, ndof, pw))
+
+
+#: cells of the long fibre test on a box above a map's last level
+LONG_ABOVE_LAST = 300
+
+
+def long_budget(level: int, depth: int | None) -> int:
+    """Cells of the long fibre test (``full`` of :func:`certify.fibre.fibre_test`)
+    on a box at ``level`` of a map whose last level is ``depth``.
+
+    A box above the last level that the test leaves open is split, and its
+    children are tested again at half its width, where the test succeeds more
+    often and costs less; a box of the last level left open stays an unproved
+    leaf. So the whole budget (:data:`certify.fibre.FULL_SYSTEM_BUDGET`) goes
+    to the last level (and to every box when ``depth`` is None: refinements
+    and joins), and :data:`LONG_ABOVE_LAST` to the boxes above it: on the
+    3-RPR's joint slice the map takes half the time, with a few more leaves and
+    the same unproved leaves at the last level (docs/performance.md). No long
+    test above the last level was a little faster but left more leaves and
+    more unproved ones; a budget divided by 4 a level up, slower than 300.
+    """
+    if depth is None or level >= depth:
+        return fb.FULL_SYSTEM_BUDGET
+    return LONG_ABOVE_LAST
 
 
 #: the kernels every fast map of a mechanism calls (the CLI says it compiles them
@@ -586,7 +610,7 @@ class Pipeline:
                       slice_text=slice_text, slice_name=name, slice_value=value)
 
     # ---- maps ----
-    def box_test(self, region: Region, mode: int = 0):
+    def box_test(self, region: Region, mode: int = 0, depth: int | None = None):
         """``(classify, label, full)``: the fast map's box test of a region in a
         working mode, as :func:`octree.subdivision.subdivide` takes it.
 
@@ -594,7 +618,10 @@ class Pipeline:
         coordinates at ``level``), ``label(boxes, level, uniform, k_seen)``
         the (label, seen) of leaf boxes, and a box whose bits equal ``full``
         is uniform. The map, its refinement (:mod:`octree.refine`) and the
-        proved joins of its regions (:mod:`octree.joins`) all use it.
+        proved joins of its regions (:mod:`octree.joins`) all use it. With
+        ``depth`` (a map's last level), boxes above it get the long fibre
+        test's smaller budget (:func:`long_budget`); without, every box the
+        whole one.
         """
         args = self.args(mode, self.kernels_for(region))
         ndof = self.mechanism.dof
@@ -603,7 +630,7 @@ class Pipeline:
 
         def classify(boxes, level):
             proven = np.empty(boxes.shape[0], dtype=np.uint8)
-            _classify(boxes, level, *geo, *args, ndof, proven)
+            _classify(boxes, level, *geo, *args, ndof, long_budget(level, depth), proven)
             return proven
 
         def label(boxes, level, uniform, k_seen):
@@ -627,7 +654,7 @@ class Pipeline:
         if min_depth is None:
             min_depth = min(4, depth)
         check_depth(n, depth, min_depth)
-        classify, label, full = self.box_test(region, mode)
+        classify, label, full = self.box_test(region, mode, depth)
         cat, seconds = subdivide(region, depth, min_depth, full, classify, label, quiet,
                                  f"{self.mechanism.name} {space} map")
         mp = Map(region=region, geom=Design(self.mechanism, mode), depth=depth,

@@ -556,3 +556,36 @@ def test_box_kernels_refuse_a_bank_the_scratch_cannot_hold():
     bank = _bank(0, "y=0.5")
     with pytest.raises(ValueError, match="has 4 polynomials in 3 variables"):
         box_kernels(bank, 1)          # a workspace bank for a joint box test
+
+
+def test_row_kernels_serve_every_design_of_one_pattern():
+    # the fibre bank's row kernel depends on the exponents alone: two designs of
+    # the RPR-2PRR whose coefficients fall in different sign classes share it,
+    # and each design's enclosures hold its own exact values (the cf array)
+    from certify import fibre as fb
+    from certify.derive import derive
+    from certify.mechanism import load
+    m0 = load("rpr2prr")
+    banks = [fb.pack(derive(m0.with_params(p))).bank
+             for p in ({"a": "1/2", "b": "1/3"}, {"a": "7/10", "b": "2"})]
+    assert all(int(b.offsets[-1]) <= fb.ROW_KERNEL_TERMS for b in banks)
+    b1, b2 = banks
+    assert np.array_equal(b1.exps, b2.exps) and np.array_equal(b1.offsets, b2.offsets)
+    classes = [[codegen.sign_class(lo, hi) for lo, hi in zip(b.clo, b.chi)] for b in banks]
+    assert classes[0] != classes[1]                 # the sign classes differ ...
+    assert codegen.runtime_key(b1, "rows") == codegen.runtime_key(b2, "rows")
+    assert codegen.runtime_key(b1, "runtime") != codegen.runtime_key(b2, "runtime")
+    r1, r2 = codegen.compile_rows(b1), codegen.compile_rows(b2)
+    assert r1.kernel is r2.kernel and not np.array_equal(r1.cf, r2.cf)
+    # ... and one kernel encloses each design's polynomials with its own cf
+    V = np.ascontiguousarray(np.column_stack([np.full(len(b1.names), 0.25),
+                                              np.full(len(b1.names), 0.5)]))
+    mid = V.mean(axis=1)[None, :]
+    for b, r in ((b1, r1), (b2, r2)):
+        # the interpreter at the box's midpoint: an enclosure of the exact value
+        # there, which the row kernel's enclosure over the box must meet
+        ref_lo, ref_hi = codegen.interpret(b, mid, mid)
+        for k in range(len(b.offsets) - 1):
+            out = np.empty(2)
+            assert r.box(k, V, r.cf, out) == 0
+            assert out[0] <= ref_hi[0, k] and ref_lo[0, k] <= out[1], k
