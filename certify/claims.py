@@ -4,7 +4,8 @@ A claims file is a small TOML document (read with :mod:`tomllib`) that lists
 what a paper says about a mechanism: a polynomial it prints for det A, det B,
 the direct kinematic (DKP) polynomial, its discriminant or a characteristic
 surface, and counts (assembly modes, DKP solutions at a joint point, working
-modes, cusps of a joint slice). :func:`verify_claims` reads the file, checks
+modes, cusps of a joint slice, W-aspects, uniqueness domains, the measure of a
+label's points in a map). :func:`verify_claims` reads the file, checks
 the whole of it before any computation (a malformed claim raises
 :class:`~certify.errors.InputError` with one line naming the claim), then
 answers each claim true, false or undecided, with its evidence.
@@ -73,6 +74,26 @@ one). A joint ``point`` gives each joint exactly: a length as a rational
 (``"17"``, ``"3/2"``), an angle as ``{ tan_half = "1/5" }`` or as a rational
 point of the circle ``{ cos = "3/5", sin = "4/5" }``.
 
+Kinds on maps (the section below says what is proved): ``w_aspects``
+(``value``; ``relation = "equal"``, the default, or ``"at_least"``;
+optional ``slice``, none for the whole workspace, ``mode``, ``depth``,
+``levels``), ``uniqueness_domains`` (``value``; the same relations;
+``point``, one joint point or a list of them; optional ``mode`` and, for the
+fast map's count in the evidence, ``slice``, ``depth``, ``levels``) and
+``region_measure`` (``space = "workspace"`` or ``"joint"``, ``label``, a
+table of the label's fields as the maps print them, e.g. ``{ sp_sign = 1,
+dkp = 4 }`` or ``{ dkp = 2 }``, ``value`` and ``tolerance``, numbers or
+expressions such as ``"6*pi"``; optional ``slice``, ``mode``, ``depth``,
+``levels``). ``slice`` is as ``udom map --slice`` takes it (``"y=0.5"``;
+none for a 2-DOF mechanism), ``mode`` a working mode as the maps name it
+(the signs of the two-branch legs, e.g. ``[1, -1]``; without it a count is
+claimed for every working mode), ``depth`` the map's (default
+:data:`MAP_DEPTH`: 8 for a 2D map, 4 for a 3D one) and ``levels`` the
+refinement of its undecided and boundary leaves (:func:`octree.refine.refine`,
+default 0). Label fields: workspace ``reachable`` (true/false), ``sp_sign``
+(the sign of det A), ``dkp``, ``dkp_in_aspect``; joint ``mode``, ``dkp``,
+``dkp_pos``, ``dkp_neg`` (:func:`certify.labels.decode`).
+
 Method
 ------
 Every polynomial comparison is exact over Q (python-flint ``fmpq_mpoly``) in
@@ -102,8 +123,71 @@ Counts come from the certified functions of the package:
 the reduced polynomial at a rational joint point, each root taken back to a
 solution with the degeneracy factor proved non-zero) and
 :func:`certify.triple.find_cusps` (Krawczyk proofs, every other box excluded).
-No floating point enters a verdict; a claim that cannot be decided is
+No floating point enters a verdict but the measures of the claims on maps
+(float sums of leaf measures, widened outwards by a margin far above their
+roundings: :mod:`certify.bounds`); a claim that cannot be decided is
 reported undecided, never true.
+
+Claims on maps
+--------------
+certify never builds a map (the maps are octree's): :func:`verify_claims`
+takes a ``mapper`` from its caller (``udom verify`` passes
+:func:`octree.claims.claim_mapper`), asks it for the fast map of a space or
+slice at a depth, in a working mode, refined or not, and proves the map
+itself (:func:`certify.maps.certify_map`: a status per leaf). A verdict TRUE
+or FALSE comes from these proofs and from exact DKP solutions only; what the
+fast map estimates (its own count of W-aspects, :func:`octree.regions.w_aspects`,
+or of uniqueness domains, :func:`octree.domains.analyze_map`; its measure of
+a label) is reported in the evidence as not proved. Without a mapper such a
+claim is UNDECIDED with one line saying so (``uniqueness_domains`` needs a
+map for its evidence only). When the derivation proved the workspace labels
+the same in every working mode (:attr:`certify.derive.Derivation.mode_independent`,
+the RPR-2PRR, docs/model.md fact 4) one map, the first mode's, stands for all
+of them; otherwise each working mode has its own map.
+
+* ``region_measure``: the measure of the set of points of the map's domain
+  whose label has the claimed fields (all the regions of that label, not one
+  connected region: a connected region of a fast map is not a proved set),
+  in the map's coordinates (angles in radians: the numbers ``udom map``
+  prints). :func:`certify.bounds.measure_enclosure` encloses it in
+  ``[lower, upper]``: ``lower`` the measure of the leaves proved to carry
+  it (CERTIFIED leaves of that label; in the workspace also leaves whose
+  reachability and sign of det A alone are proved, for a label of these
+  fields only), ``upper`` the domain's measure minus that of the leaves
+  proved not to carry it, widened outwards by a margin above every rounding.
+  TRUE when ``[lower, upper]`` lies in ``[value - tolerance, value +
+  tolerance]``, FALSE when the two are disjoint (compared as arb balls, the
+  value an exact expression), else UNDECIDED with both intervals. Every
+  leaf the proofs leave open counts in ``upper``, wherever it lies: a piece
+  of the set may hide in it; a deeper map or ``levels`` narrow the enclosure.
+* ``w_aspects``: a proved lower bound per working mode
+  (:func:`certify.bounds.w_aspect_bound`): the leaves proved reachable with a
+  proved sign of det A, counted in pieces that no connected set of that sign
+  can join (each way between them closed by leaves proved of the other sign
+  or unreachable). Leaves of different signs of det A lie in different
+  aspects, and so do two such pieces; so ``at_least`` is TRUE when the bound
+  reaches ``value`` in every working mode of the claim, ``equal`` FALSE when
+  it exceeds ``value`` in one, and otherwise UNDECIDED: no upper bound is
+  proved (a small aspect can hide in one undecided leaf, and pieces not
+  proved apart may still be apart; certify_map's ``count_components_proved``
+  counts components of the DKP count, not aspects, and octree's joins are
+  the fast map's).
+* ``uniqueness_domains``: a uniqueness domain of working mode ``i`` is a
+  maximal connected set of the workspace of that mode on which the DKP of
+  the mode has one solution (the definition of Wenger and Chablat; the paper,
+  and :mod:`octree.domains`, build them as unions of basic regions). No
+  domain holds two DKP solutions of one joint point in mode ``i``, and a
+  non-singular solution (det A and the legs' dF_i/dq_i proved non-zero, as
+  every exact solution here is) lies in one (a connected neighbourhood of it
+  is such a set, and is held in a maximal one). So ``n`` certified solutions of one joint point in mode ``i``
+  (:meth:`certify.generic_exact.ExactMechanism.solutions`, each solution's
+  mode read from the signs of its legs' dF_i/dq_i) prove at least ``n``
+  uniqueness domains in mode ``i``, even where the list of solutions might
+  be incomplete. The bound of a mode is the largest over the claim's points;
+  the verdicts are those of ``w_aspects``. With ``slice``, ``depth`` or
+  ``levels`` the fast map's count (:func:`octree.domains.analyze_map`, of
+  the slice when one is given: a slice's uniqueness domains are not the
+  sections of the 3D ones) is in the evidence, not proved.
 """
 from __future__ import annotations
 
@@ -125,7 +209,10 @@ from .mechanism import (BUILTINS, Mechanism, cos_name, exact_number, load,
 
 POLY_KINDS = ("det_a", "det_b", "dkp", "dkp_discriminant", "workspace_discriminant",
               "characteristic_surface", "serial_singularity_image")
-COUNT_KINDS = ("max_assembly_modes", "dkp_count", "working_modes", "cusps")
+COUNT_KINDS = ("max_assembly_modes", "dkp_count", "working_modes", "cusps",
+               "w_aspects", "uniqueness_domains", "region_measure")
+#: the kinds read from a map (and exact points): see the module notes, "Claims on maps"
+MAP_KINDS = ("w_aspects", "uniqueness_domains", "region_measure")
 POLY_RELATIONS = ("equal", "same_zero_set", "divides", "factorisation", "degree", "free_of")
 #: keys a claim may have, per kind family (anything else is refused: a typo
 #: such as ``polynomal`` must not silently drop the statement)
@@ -135,7 +222,26 @@ _POLY_KEYS = _COMMON | {"polynomial", "polynomials", "factors", "constant", "val
 _COUNT_KEYS = {"max_assembly_modes": _COMMON | {"value", "point", "scope"},
                "dkp_count": _COMMON | {"value", "point", "det_a_positive", "det_a_negative"},
                "working_modes": _COMMON | {"value"},
-               "cusps": _COMMON | {"value", "slice"}}
+               "cusps": _COMMON | {"value", "slice"},
+               "w_aspects": _COMMON | {"value", "slice", "mode", "depth", "levels"},
+               "uniqueness_domains": _COMMON | {"value", "point", "mode", "slice", "depth",
+                                                "levels"},
+               "region_measure": _COMMON | {"space", "slice", "label", "value", "tolerance",
+                                            "mode", "depth", "levels"}}
+#: relations of the count kinds (the first is the default)
+_COUNT_RELATIONS = {"max_assembly_modes": ("at_most", "equal"),
+                    "w_aspects": ("equal", "at_least"),
+                    "uniqueness_domains": ("equal", "at_least"),
+                    "region_measure": ("equal",)}
+#: the depth of a claim's map when it gives none, by the map's dimension
+#: (2D slices and 2-DOF spaces; 3D spaces), and the deepest a claim may ask
+MAP_DEPTH = {2: 8, 3: 4}
+MAP_DEPTH_MAX = {2: 14, 3: 8}
+#: refinement levels (``levels``) a claim may ask, at most
+MAP_LEVELS_MAX = 4
+#: label fields of the two spaces as the maps print them (certify.labels.decode)
+LABEL_FIELDS = {"workspace": ("reachable", "sp_sign", "dkp", "dkp_in_aspect"),
+                "joint": ("mode", "dkp", "dkp_pos", "dkp_neg")}
 _TAN = re.compile(r"^\s*tan\(\s*([A-Za-z_][A-Za-z_0-9]*)\s*/\s*2\s*\)\s*$")
 #: what a ``max_assembly_modes`` claim is about: ``every`` joint point (the
 #: default, the strict reading), or every joint point where the real DKP
@@ -556,6 +662,11 @@ class Claim:
     variable: str | None = None    # canonical variable (degree) or reduced pose variable
     variables: tuple = ()          # canonical variables (free_of)
     reduction: str | None = None   # the DKP reduction's pose variable (None: the first)
+    points: tuple = ()             # (ring values, text) of each joint point (uniqueness_domains)
+    modes: tuple = ()              # indices of the working modes the claim is about
+    map: dict = field(default_factory=dict)   # space, slice, depth, levels of its map
+    label: dict = field(default_factory=dict)  # region_measure: the label's fields
+    number: object = None          # region_measure: value and tolerance (arb balls)
 
 
 def shipped(name: str):
@@ -688,8 +799,8 @@ def _claim(m, alg, raw, what) -> Claim:
                              f"kind {kind}, got {rel!r}")
     elif kind in COUNT_KINDS:
         allowed = _COUNT_KEYS[kind]
-        rel = raw.get("relation", "at_most" if kind == "max_assembly_modes" else "equal")
-        rels = ("at_most", "equal") if kind == "max_assembly_modes" else ("equal",)
+        rels = _COUNT_RELATIONS.get(kind, ("equal",))
+        rel = raw.get("relation", rels[0])
         if rel not in rels:
             raise InputError(f"{what}: relation must be one of {', '.join(rels)} for "
                              f"kind {kind}, got {rel!r}")
@@ -793,6 +904,8 @@ def _claim(m, alg, raw, what) -> Claim:
                 c.reduction = "phi"
             elif c.variable in ("x", "y") and m.dof == 2 and kind == "dkp":
                 c.reduction = c.variable
+    elif kind in MAP_KINDS:
+        _map_claim(m, c, raw, what, need)
     else:
         _int(need("value"), what)
         if kind == "dkp_count" or (kind == "max_assembly_modes" and rel == "equal"):
@@ -813,6 +926,160 @@ def _claim(m, alg, raw, what) -> Claim:
             except InputError as exc:
                 raise InputError(f"{what}: {exc}")
     return c
+
+
+def _map_claim(m, c, raw, what, need) -> None:
+    """Validate a claim on maps (module notes, "Claims on maps") into ``c``:
+    its map (space, slice, depth, levels), working modes, label, numbers and
+    joint points. Only the mechanism's derivation is computed (its working
+    modes; a few milliseconds, cached)."""
+    from .derive import derive
+    kind = c.kind
+    space = need("space") if kind == "region_measure" else "workspace"
+    if space not in ("workspace", "joint"):
+        raise InputError(f"{what}: space must be \"workspace\" or \"joint\", got {space!r}")
+    slice_text = _map_slice(m, space, raw.get("slice"), what)
+    ndim = m.dof - (1 if slice_text is not None else 0)
+    depth = raw.get("depth", MAP_DEPTH[ndim])
+    if isinstance(depth, bool) or not isinstance(depth, int) \
+            or not 1 <= depth <= MAP_DEPTH_MAX[ndim]:
+        raise InputError(f"{what}: depth must be a whole number from 1 to "
+                         f"{MAP_DEPTH_MAX[ndim]} for a {ndim}D map, got {depth!r}")
+    levels = raw.get("levels", 0)
+    if isinstance(levels, bool) or not isinstance(levels, int) \
+            or not 0 <= levels <= MAP_LEVELS_MAX:
+        raise InputError(f"{what}: levels (refinement of the map's undecided and boundary "
+                         f"leaves) must be a whole number from 0 to {MAP_LEVELS_MAX}, got "
+                         f"{levels!r}")
+    d = derive(m)
+    mode = _mode_index(m, d, raw["mode"], what) if "mode" in raw else None
+    if kind == "region_measure":
+        if space == "joint" and mode is not None:
+            raise InputError(f"{what}: a joint label holds its own working mode: give it in "
+                             "the label (label = { mode = [...] }), not as mode")
+        if space == "workspace" and mode is None:
+            if not d.mode_independent:
+                raise InputError(f"{what}: the workspace labels of {m.name} depend on the "
+                                 "working mode: give mode = one of "
+                                 f"{[list(n) for n in d.mode_names]}")
+            mode = 0
+        c.label = _label(d, space, need("label"), what)
+        v, t = _real(need("value"), f"{what}: value"), _real(need("tolerance"),
+                                                             f"{what}: tolerance")
+        if not t >= 0:
+            raise InputError(f"{what}: tolerance must be >= 0")
+        c.number = (v, t)
+    else:
+        _int(need("value"), what)
+    c.modes = (mode,) if mode is not None else tuple(range(len(d.modes)))
+    c.map = {"space": space, "slice": slice_text, "depth": depth, "levels": levels,
+             "ndim": ndim,
+             "asked": any(k in raw for k in ("depth", "slice", "levels"))}
+    if kind == "uniqueness_domains":
+        pts = raw.get("point", [])
+        if isinstance(pts, dict):
+            pts = [pts]
+        if not isinstance(pts, list) or not all(isinstance(p, dict) for p in pts):
+            raise InputError(f"{what}: point must be a joint point {{ joint = value }} or a "
+                             "list of them")
+        out = []
+        for i, p in enumerate(pts):
+            ring, _, text = _joint_point(m, p, f"{what}: point {i + 1}")
+            out.append((ring, text))
+        c.points = tuple(out)
+
+
+def _map_slice(m, space, text, what):
+    """A claim's slice of a map, checked as :meth:`octree.generic.Pipeline.region`
+    checks it (None: the whole space)."""
+    from .expressions import parse_value, split_slice
+    if text is None:
+        return None
+    if not isinstance(text, str) or not text.strip():
+        raise InputError(f"{what}: slice must be a string NAME=VALUE, e.g. \"y=0.5\"")
+    if m.dof == 2:
+        raise InputError(f"{what}: {m.name} has 2 degrees of freedom: its spaces are 2D, "
+                         "give no slice")
+    try:
+        name, expr = split_slice(text)
+    except InputError as exc:
+        raise InputError(f"{what}: {exc}")
+    names = [v.name for v in (m.pose if space == "workspace" else m.joints)]
+    if name not in names:
+        raise InputError(f"{what}: cannot slice the {space} of {m.name} at {name!r}; its "
+                         f"coordinates are {', '.join(names)}")
+    v = m.variable(name)
+    try:
+        value = parse_value(expr, angle=v.is_angle)
+    except InputError as exc:
+        raise InputError(f"{what}: slice {text!r}: {exc}")
+    if not v.is_angle:
+        lo, hi = m.domain(name)
+        if not lo <= value <= hi:
+            raise InputError(f"{what}: slice {text!r} lies outside the domain "
+                             f"[{lo:g}, {hi:g}] of {name}")
+    return text
+
+
+def _mode_index(m, d, spec, what) -> int:
+    """The index (in the derivation's order) of a working mode named as the
+    maps name it: the signs of the two-branch legs, e.g. ``[1, -1]``."""
+    names = [list(n) for n in d.mode_names]
+    if not isinstance(spec, list) or not all(
+            isinstance(x, int) and not isinstance(x, bool) and x in (1, -1) for x in spec):
+        raise InputError(f"{what}: mode must be a list of signs, one of {names}")
+    if tuple(spec) not in d.mode_names:
+        raise InputError(f"{what}: mode {spec} is not a working mode of {m.name} "
+                         f"(its modes: {names})")
+    return d.mode_names.index(tuple(spec))
+
+
+def _label(d, space, spec, what) -> dict:
+    """A label of a map as a table of its fields, checked against the fields
+    the maps print (:data:`LABEL_FIELDS`)."""
+    allowed = LABEL_FIELDS[space]
+    if not isinstance(spec, dict) or not spec:
+        raise InputError(f"{what}: label must be a table of {space} label fields, e.g. "
+                         + ("{ sp_sign = 1, dkp = 4 }" if space == "workspace"
+                            else "{ dkp = 2 }") + f" (fields: {', '.join(allowed)})")
+    unknown = sorted(set(spec) - set(allowed))
+    if unknown:
+        raise InputError(f"{what}: {', '.join(unknown)} is not a field of a {space} label "
+                         f"(its fields: {', '.join(allowed)})")
+    bits = sum(len(leg.branches) == 2 for leg in d.legs) if d.joint_modes else 0
+    for name, v in spec.items():
+        if name == "reachable":
+            ok = isinstance(v, bool)
+            want = "true or false"
+        elif name == "sp_sign":
+            ok = isinstance(v, int) and not isinstance(v, bool) and v in (1, -1)
+            want = "1 or -1"
+        elif name == "mode":
+            ok = isinstance(v, list) and len(v) == bits and all(
+                isinstance(x, int) and not isinstance(x, bool) and x in (1, -1) for x in v)
+            want = (f"a list of {bits} signs (one per two-branch leg)" if bits else
+                    "[] (the working mode depends on the pose: a joint label has none)")
+        else:
+            ok = isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 7
+            want = "a whole number from 0 to 7 (the maps count to 7)"
+        if not ok:
+            raise InputError(f"{what}: label field {name} must be {want}, got {v!r}")
+    if spec.get("reachable") is False and len(spec) > 1:
+        raise InputError(f"{what}: an unreachable pose has no other label field than "
+                         "reachable = false")
+    return dict(spec)
+
+
+def _real(v, what):
+    """An exact real number (an arb ball) of a number or an expression such as
+    ``"12*pi"`` (:func:`certify.expressions.parse_value`)."""
+    from .expressions import parse_value
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        raise InputError(f"{what} must be a number or an expression such as \"12*pi\"")
+    try:
+        return parse_value(v if isinstance(v, str) else repr(v), exact=True)
+    except InputError as exc:
+        raise InputError(f"{what}: {exc}")
 
 
 def _reduced_var(m, alg, name, what) -> str:
@@ -1247,7 +1514,13 @@ def _count_text(c: Claim) -> str:
     return ", ".join(f"{k} = {v}" for k, v in c.point_text.items())
 
 
-def _check_count(c: Claim, der: Derived):
+def _check_count(c: Claim, der: Derived, maps=None):
+    if c.kind == "w_aspects":
+        return _check_w_aspects(c, der, maps)
+    if c.kind == "uniqueness_domains":
+        return _check_domains(c, der, maps)
+    if c.kind == "region_measure":
+        return _check_measure(c, der, maps)
     value = c.data["value"]
     if c.kind == "working_modes":
         n = len(der.d.modes)
@@ -1352,8 +1625,226 @@ def _check_count(c: Claim, der: Derived):
     raise AssertionError(c.kind)
 
 
-def check(c: Claim, der: Derived) -> ClaimResult:
-    """The verdict on one validated claim."""
+# --- claims on maps ---------------------------------------------------------------
+class MapSource:
+    """The maps of one :func:`verify_claims` run: built by the caller's
+    ``mapper`` (module notes, "Claims on maps"), each certified here once
+    (:func:`certify.maps.certify_map`, with the proofs of its periodic ends on
+    widened boxes kept for :func:`certify.bounds.w_aspect_bound`)."""
+
+    def __init__(self, mapper=None):
+        self.mapper = mapper
+        self._done = {}
+
+    def get(self, space, slice_text, depth, mode=0, levels=0, estimate=()):
+        """``(map, certificate, widened signs, estimates)`` of one map."""
+        from .maps import certify_map, prover_for
+        m, est = self.mapper(space, slice_text, depth, mode=mode, levels=levels,
+                             estimate=tuple(estimate))
+        key = id(m)
+        if key not in self._done:
+            prover = prover_for(m)
+            cert = certify_map(m, prover=prover)
+            seam = getattr(prover, "seam", None)
+            self._done[key] = (m, cert, cert.signs if seam is None else seam[1])
+        _, cert, wide = self._done[key]
+        return m, cert, wide, dict(est or {})
+
+
+def _where(c: Claim) -> str:
+    mp = c.map
+    at = (f"{mp['space']} slice {mp['slice']}" if mp["slice"] else
+          f"whole {mp['space']} ({mp['ndim']}D)")
+    return (f"{at}, depth {mp['depth']}"
+            + (f" refined {mp['levels']} level(s)" if mp["levels"] else ""))
+
+
+def _no_mapper(c: Claim):
+    return None, (f"needs a map of the {_where(c)}, and no map builder was given "
+                  "(udom verify passes one; verify_claims(..., mapper=...)): not "
+                  "checked"), {"map": None}
+
+
+def _mode_text(d, k) -> str:
+    return str(list(d.mode_names[k]))
+
+
+def _map_modes(c: Claim, d) -> tuple:
+    """``(modes to map, note)``: one map stands for every mode of the claim
+    when the derivation proved the workspace labels the same in every working
+    mode (:attr:`certify.derive.Derivation.mode_independent`)."""
+    if d.mode_independent and len(c.modes) > 1:
+        return (0,), (f"one map for the {len(c.modes)} working modes: the workspace labels "
+                      "are the same in every working mode (derivation)")
+    if d.mode_independent:
+        return (0,), ""
+    return c.modes, ""
+
+
+def _verdict_bound(c: Claim, lows: list):
+    """TRUE / FALSE / None of a claim on a count with proved lower bounds only."""
+    value = c.data["value"]
+    if c.relation == "at_least":
+        return True if min(lows) >= value else None
+    return False if max(lows) > value else None
+
+
+def _check_w_aspects(c: Claim, der: Derived, maps: MapSource):
+    from .bounds import w_aspect_bound
+    from .leaves import CONTRADICTED
+    if maps is None or maps.mapper is None:
+        return _no_mapper(c)
+    d = der.d
+    value = c.data["value"]
+    todo, note = _map_modes(c, d)
+    rows = []
+    for k in todo:
+        mp = c.map
+        m, cert, wide, est = maps.get("workspace", mp["slice"], mp["depth"], k, mp["levels"],
+                                      ("w_aspects",))
+        b = w_aspect_bound(m, cert, wide)
+        rows.append({"mode": "every mode" if note else list(d.mode_names[k]),
+                     "leaves": int(m.n_leaves),
+                     "contradicted_leaves": int((cert.status == CONTRADICTED).sum()),
+                     **b.as_dict(), "fast_map_not_proved": est})
+    lows = [r["proved_at_least"] for r in rows]
+    verdict = _verdict_bound(c, lows)
+    fast = [r["fast_map_not_proved"].get("w_aspects") for r in rows]
+    if len(rows) == 1:
+        which = ("in every working mode" if note else
+                 f"in working mode {rows[0]['mode']}" if len(d.modes) > 1 else "")
+        proved = f"at least {lows[0]} W-aspects proved {which}".rstrip()
+        seen = f"the fast map counts {fast[0]} (not proved)"
+    else:
+        proved = "W-aspects proved per working mode: " + ", ".join(
+            f"{r['mode']} at least {r['proved_at_least']}" for r in rows)
+        seen = "the fast maps count " + ", ".join(str(f) for f in fast) + " (not proved)"
+    how = ("certified leaves of each sign of det A, in pieces proved apart"
+           if all(r["method"] == "pieces proved apart" for r in rows) else
+           "certified leaves of each sign of det A")
+    rel = "at least" if c.relation == "at_least" else "exactly"
+    detail = (f"{_where(c)}: {proved} ({how}); {seen}; claimed {rel} {value}"
+              + ("" if verdict is not None or c.relation == "at_least" else
+                 "; no upper bound is proved (a small aspect can hide in an undecided "
+                 "leaf, and pieces not proved apart may still be apart)"))
+    ev = {"map": dict(c.map), "per_mode": rows, "proved_at_least": min(lows)}
+    if note:
+        ev["modes_note"] = note
+    return verdict, detail, ev
+
+
+def _solution_mode(d, s) -> tuple:
+    """The working mode of an exact DKP solution (its name, as the maps give it)."""
+    two = [i for i, leg in enumerate(d.legs) if len(leg.branches) == 2]
+    return tuple(int(s.legs[j]) * d.legs[i].mode_sign for j, i in enumerate(two))
+
+
+def _check_domains(c: Claim, der: Derived, maps: MapSource):
+    d = der.d
+    value = c.data["value"]
+    best = {k: 0 for k in c.modes}
+    where = {k: None for k in c.modes}
+    pts = []
+    for ring, text in c.points:
+        sols = _solutions(der, ring)
+        t = ", ".join(f"{k} = {v}" for k, v in text.items())
+        if sols is None:
+            pts.append({"point": text, "certified": False})
+            continue
+        per = {}
+        for s in sols:
+            name = _solution_mode(d, s)
+            per[name] = per.get(name, 0) + 1
+        pts.append({"point": text, "certified": True, "solutions": len(sols),
+                    "per_mode": {str(list(k)): n for k, n in per.items()}})
+        for name, n in per.items():
+            k = d.mode_names.index(name)
+            if k in best and n > best[k]:
+                best[k], where[k] = n, t
+    lows = [best[k] for k in c.modes]
+    verdict = _verdict_bound(c, lows)
+    ev = {"proved_at_least": {_mode_text(d, k): best[k] for k in c.modes},
+          "points": pts}
+    if len(c.modes) == 1:
+        k = c.modes[0]
+        mode = f" in working mode {_mode_text(d, k)}" if len(d.modes) > 1 else ""
+        proved = (f"at least {best[k]} uniqueness domains{mode} proved ("
+                  + (f"{best[k]} certified DKP solutions of that mode at {where[k]}"
+                     if where[k] else "no joint point with certified solutions given") + ")")
+    else:
+        proved = ("uniqueness domains proved per working mode (certified DKP solutions of "
+                  "the mode at one joint point): " + ", ".join(
+                      f"{_mode_text(d, k)} at least {best[k]}" for k in c.modes))
+    bad = [p for p in pts if not p["certified"]]
+    if bad:
+        proved += f"; {len(bad)} point(s) without certified solutions"
+    seen = ""
+    if c.map["asked"] or c.map["slice"] is not None:
+        if maps is None or maps.mapper is None:
+            ev["fast_map_not_proved"] = None
+            seen = "; the fast map's count not computed (no map builder given)"
+        else:
+            todo, note = _map_modes(c, d)
+            counts = {}
+            for k in todo:
+                mp = c.map
+                _, _, _, est = maps.get("workspace", mp["slice"], mp["depth"], k,
+                                        mp["levels"], ("uniqueness_domains",))
+                counts[_mode_text(d, k) if not note else "every mode"] = \
+                    est.get("uniqueness_domains")
+            ev["fast_map_not_proved"] = counts
+            ev["map"] = dict(c.map)
+            if note:
+                ev["modes_note"] = note
+            seen = (f"; the fast map of the {_where(c)} counts "
+                    + ", ".join(f"{v} ({k})" for k, v in counts.items()) + " (not proved)")
+    rel = "at least" if c.relation == "at_least" else "exactly"
+    detail = (proved + seen + f"; claimed {rel} {value}"
+              + ("" if verdict is not None or c.relation == "at_least" else
+                 "; no upper bound is proved"))
+    return verdict, detail, ev
+
+
+def _check_measure(c: Claim, der: Derived, maps: MapSource):
+    from .bounds import measure_enclosure
+    from .leaves import CONTRADICTED
+    if maps is None or maps.mapper is None:
+        return _no_mapper(c)
+    mp = c.map
+    m, cert, _, _ = maps.get(mp["space"], mp["slice"], mp["depth"], c.modes[0], mp["levels"])
+    enc = measure_enclosure(m, cert, c.label)
+    v, t = c.number
+    lo, hi = v - t, v + t
+    a, b = flint.arb(enc.lower), flint.arb(enc.upper)
+    if a >= lo and b <= hi:
+        verdict = True
+    elif b < lo or a > hi:
+        verdict = False
+    else:
+        verdict = None
+    label = ", ".join(f"{k} = {str(x).lower() if isinstance(x, bool) else x}"
+                      for k, x in c.label.items())
+    mode = (f" (working mode {_mode_text(der.d, c.modes[0])})"
+            if mp["space"] == "workspace" and not der.d.mode_independent else "")
+    detail = (f"the points labelled {label}, {_where(c)}{mode}: measure in "
+              f"[{enc.lower:.6g}, {enc.upper:.6g}] proved (domain {enc.domain:.6g}, "
+              f"{enc.domain - enc.proved_in - enc.proved_out:.4g} not decided); the fast "
+              f"map's leaves of the label: {enc.fast:.6g} (not proved); claimed "
+              f"{_num(v)} +- {_num(t)}, [{_num(lo)}, {_num(hi)}]")
+    ev = {"map": dict(mp), "label": dict(c.label), "enclosure": enc.as_dict(),
+          "claimed": [_num(lo), _num(hi)], "leaves": int(m.n_leaves),
+          "contradicted_leaves": int((cert.status == CONTRADICTED).sum())}
+    return verdict, detail, ev
+
+
+def _num(x) -> str:
+    """A short decimal of an arb ball (its midpoint)."""
+    return f"{float(x.mid()):.6g}"
+
+
+def check(c: Claim, der: Derived, maps: MapSource | None = None) -> ClaimResult:
+    """The verdict on one validated claim (``maps``: the maps of the claims on
+    maps, :class:`MapSource`)."""
     t0 = time.perf_counter()
     p = q = None
     if not c.applicable:
@@ -1364,7 +1855,7 @@ def check(c: Claim, der: Derived) -> ClaimResult:
     if c.kind in POLY_KINDS:
         verdict, detail, ev, p, q = _check_poly(c, der)
     else:
-        verdict, detail, ev = _check_count(c, der)
+        verdict, detail, ev = _check_count(c, der, maps)
     note = c.note
     factor = ev.pop("_factor", None)
     rn = der.m.rational_note()
@@ -1381,7 +1872,7 @@ def _mechanism(mechanism) -> Mechanism:
     return load(mechanism)
 
 
-def verify_claims(mechanism, path, *, select=None, overrides=None) -> list:
+def verify_claims(mechanism, path, *, select=None, overrides=None, mapper=None) -> list:
     """Check every claim of a claims file against a mechanism (module notes).
 
     Parameters
@@ -1397,6 +1888,12 @@ def verify_claims(mechanism, path, *, select=None, overrides=None) -> list:
         validated whole).
     overrides : dict, optional
         ``{claim id: {field: value}}`` replacing fields of the file.
+    mapper : callable, optional
+        Builds the maps of the claims on maps (module notes, "Claims on
+        maps"): ``mapper(space, slice_text, depth, mode=k, levels=n,
+        estimate=names) -> (map, estimates)``. Without one such a claim is
+        UNDECIDED (certify never builds a map: the maps are octree's;
+        ``udom verify`` passes :func:`octree.claims.claim_mapper`).
 
     Returns
     -------
@@ -1414,5 +1911,6 @@ def verify_claims(mechanism, path, *, select=None, overrides=None) -> list:
         if unknown:
             raise InputError(f"no claim or kind {', '.join(sorted(unknown))} in the claims "
                              "file")
-    return [check(c, der) for c in claims
+    maps = MapSource(mapper)
+    return [check(c, der, maps) for c in claims
             if sel is None or c.id in sel or c.kind in sel]

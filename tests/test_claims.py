@@ -9,6 +9,7 @@ import json
 import tomllib
 from fractions import Fraction
 
+import numpy as np
 import pytest
 
 from certify import claims as cl
@@ -18,6 +19,18 @@ from certify.mechanism import load
 SHIPPED = ("rpr2prr", "3rpr", "fivebar")
 #: the 3-RPR's certified cusps of the slice rho1 = 17 take about 30 s: a slow test
 SLOW_3RPR = {"cusps_rho1_17"}
+#: the 3-RPR's claims on maps (a 3D map, a joint slice at depth 6): 15 s, slow too
+SLOW_3RPR_MAPS = {"w_aspects", "two_solution_area_rho1_17"}
+#: the map builders of the claims on maps, one per mechanism for the whole module
+#: (they keep their maps: tests asking for one map share it)
+_MAPPERS = {}
+
+
+def mapper(name):
+    from octree.claims import claim_mapper
+    if name not in _MAPPERS:
+        _MAPPERS[name] = claim_mapper(load(name))
+    return _MAPPERS[name]
 
 
 def shipped_text(name):
@@ -122,8 +135,9 @@ def test_sturm_counter():
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_claims_are_true(name):
     doc = tomllib.loads(shipped_text(name))
-    ids = [c["id"] for c in doc["claim"] if c["id"] not in SLOW_3RPR]
-    res = cl.verify_claims(name, name, select=ids)
+    ids = [c["id"] for c in doc["claim"]
+           if c["id"] not in (SLOW_3RPR | SLOW_3RPR_MAPS if name == "3rpr" else set())]
+    res = cl.verify_claims(name, name, select=ids, mapper=mapper(name))
     assert [r.id for r in res] == ids
     bad = [r.line() for r in res if r.verdict is not True]
     assert not bad, bad
@@ -132,6 +146,16 @@ def test_shipped_claims_are_true(name):
         json.dumps(r.as_json())          # JSON-able evidence
     # every claim names its source
     assert all(c["source"].strip() for c in doc["claim"])
+
+
+@pytest.mark.slow
+def test_3rpr_claims_on_maps_are_true():
+    res = by_id(cl.verify_claims("3rpr", "3rpr", select=SLOW_3RPR_MAPS,
+                                 mapper=mapper("3rpr")))
+    assert all(r.verdict is True for r in res.values()), [r.line() for r in res.values()]
+    assert res["w_aspects"].evidence["proved_at_least"] >= 2
+    enc = res["two_solution_area_rho1_17"].evidence["enclosure"]
+    assert enc["lower"] <= enc["fast_map_measure_not_proved"] <= enc["upper"]
 
 
 @pytest.mark.slow
@@ -486,3 +510,268 @@ def test_udom_verify_exit_statuses(tmp_path, capsys):
     assert main(["verify", "--mechanism", "fivebar", "--claims", str(p)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "x" in err[0]
+
+
+# --- claims on maps: W-aspects, uniqueness domains, a label's measure ----------------
+MAPS_HEAD = 'mechanism = "rpr2prr"\n'
+WA = ('[[claim]]\nid = "wa"\nsource = "IV.D"\nkind = "w_aspects"\nrelation = "at_least"\n'
+      'value = 2\nslice = "y=0.5"\ndepth = 8\n')
+AREA = ('[[claim]]\nid = "area"\nsource = "ours"\nkind = "region_measure"\n'
+        'space = "workspace"\nslice = "y=0.5"\nlabel = { reachable = true, sp_sign = 1 }\n'
+        'value = "6*pi"\ntolerance = 0.2\ndepth = 10\n')
+POINTS = ('point = [{ rho1 = "17/10", alpha2 = { tan_half = "-1/10" }, '
+          'alpha3 = { tan_half = "-9/10" } },\n'
+          '  { rho1 = "17/10", alpha2 = { tan_half = "-10" }, alpha3 = { tan_half = "-9/10" } },\n'
+          '  { rho1 = "17/10", alpha2 = { tan_half = "-1/10" }, alpha3 = { tan_half = "9/10" } },\n'
+          '  { rho1 = "17/10", alpha2 = { tan_half = "-10" }, alpha3 = { tan_half = "9/10" } }]\n')
+UD = ('[[claim]]\nid = "ud"\nsource = "Fig. 9"\nkind = "uniqueness_domains"\n'
+      'relation = "at_least"\nvalue = 4\n' + POINTS)
+
+
+def run_maps(tmp_path, text, name="rpr2prr", with_mapper=True):
+    return by_id(cl.verify_claims(name, write(tmp_path, text),
+                                  mapper=mapper(name) if with_mapper else None))
+
+
+def test_each_kind_on_maps_is_true_on_the_shipped_claims():
+    res = by_id(cl.verify_claims("rpr2prr", "rpr2prr", mapper=mapper("rpr2prr"),
+                                 select=["w_aspects", "uniqueness_domains", "region_measure"]))
+    assert {r.kind for r in res.values()} == {"w_aspects", "uniqueness_domains",
+                                              "region_measure"}
+    assert all(r.verdict is True for r in res.values()), [r.line() for r in res.values()]
+    wa = res["w_aspects_y05"].evidence
+    assert wa["proved_at_least"] == 2 and "one map" in wa["modes_note"]
+    (row,) = wa["per_mode"]
+    assert row["by_sign"] == {"1": 1, "-1": 1} and row["fast_map_not_proved"]["w_aspects"] == 2
+    ud = res["uniqueness_domains_fig9"].evidence
+    assert set(ud["proved_at_least"].values()) == {4}
+    assert ud["fast_map_not_proved"] == {"every mode": 4}
+    enc = res["aspect_area_y05"].evidence["enclosure"]
+    assert enc["lower"] <= 6 * 3.141592653589793 <= enc["upper"]
+    assert enc["upper"] - enc["lower"] < 0.4
+    for r in res.values():
+        json.dumps(r.as_json())
+        assert "\n" not in r.line()
+
+
+@pytest.mark.parametrize("old,new,verdict", [
+    # at least 3: the bound 2 neither proves nor refutes it
+    ("value = 2\nslice", "value = 3\nslice", None),
+    # exactly 2: no upper bound is proved
+    ('relation = "at_least"\nvalue = 2', 'relation = "equal"\nvalue = 2', None),
+    # exactly 1: two are proved
+    ('relation = "at_least"\nvalue = 2', 'relation = "equal"\nvalue = 1', False),
+])
+def test_a_mutated_w_aspects_claim(tmp_path, old, new, verdict):
+    assert old in WA
+    r = run_maps(tmp_path, MAPS_HEAD + WA.replace(old, new))["wa"]
+    assert r.verdict is verdict, r.line()
+    assert r.evidence["proved_at_least"] == 2
+    if verdict is None and "equal" in new:
+        assert "no upper bound is proved" in r.detail
+
+
+@pytest.mark.parametrize("old,new,verdict", [
+    ("value = 4", "value = 5", None),                        # at least 5: not proved
+    ('relation = "at_least"\nvalue = 4', 'relation = "equal"\nvalue = 4', None),
+    ('relation = "at_least"\nvalue = 4', 'relation = "equal"\nvalue = 3', False),
+    # one working mode named: its point alone proves it
+    ("value = 4\n", "value = 4\nmode = [1, 1]\n", True),
+])
+def test_a_mutated_uniqueness_domains_claim(tmp_path, old, new, verdict):
+    r = run_maps(tmp_path, MAPS_HEAD + UD.replace(old, new, 1), with_mapper=False)["ud"]
+    assert r.verdict is verdict, r.line()
+
+
+def test_uniqueness_domains_per_mode_need_a_point_in_every_mode(tmp_path):
+    # the first point alone: four solutions of the mode [1, -1], none of the others
+    one = UD.split("point = [")[0] + POINTS.split(",\n")[0].replace("point = [", "point = ") \
+        + "\n"
+    r = run_maps(tmp_path, MAPS_HEAD + one, with_mapper=False)["ud"]
+    assert r.verdict is None and r.evidence["proved_at_least"] == {
+        "[1, -1]": 4, "[1, 1]": 0, "[-1, -1]": 0, "[-1, 1]": 0}
+    r = run_maps(tmp_path, MAPS_HEAD + one.replace("value = 4\n", "value = 4\nmode = [1, -1]\n"),
+                 with_mapper=False)["ud"]
+    assert r.verdict is True
+
+
+def test_the_solutions_modes_are_the_joint_points_modes():
+    """Two readings of a working mode agree: each exact solution's (its legs'
+    dF/dq) and the joint point's (exact, where the mode is a function of the joints)."""
+    from certify.generic_exact import exact_mechanism
+    m = load("rpr2prr")
+    der = cl.Derived(m, cl.Algebra(m, {}, "t"))
+    em = exact_mechanism(m)
+    for spec in tomllib.loads("point = [" + POINTS.split("point = [", 1)[1])["point"]:
+        ring, _, _ = cl._joint_point(m, spec, "t")
+        sols = em.solutions(ring)
+        assert len(sols) == 4
+        assert {cl._solution_mode(der.d, s) for s in sols} == {em.joint_modes(ring)}
+
+
+@pytest.mark.parametrize("old,new,verdict", [
+    ('value = "6*pi"', 'value = "6*pi + 1"', False),         # the value off
+    ("tolerance = 0.2", "tolerance = 0.01", None),           # a tolerance too tight
+    ("sp_sign = 1 }", "sp_sign = 1, dkp = 4 }", False),      # a wrong label
+])
+def test_a_mutated_region_measure_claim(tmp_path, old, new, verdict):
+    assert old in AREA
+    r = run_maps(tmp_path, MAPS_HEAD + AREA.replace(old, new))["area"]
+    assert r.verdict is verdict, r.line()
+    enc = r.evidence["enclosure"]
+    assert enc["lower"] < enc["upper"] and "[" in r.detail
+
+
+def test_refinement_levels_narrow_a_measure(tmp_path):
+    coarse = AREA.replace("depth = 10", "depth = 8").replace("tolerance = 0.2", "tolerance = 0.3")
+    fine = coarse.replace('id = "area"', 'id = "fine"').replace("depth = 8", "depth = 8\nlevels = 2")
+    res = run_maps(tmp_path, MAPS_HEAD + coarse + fine)
+    a, b = res["area"].evidence["enclosure"], res["fine"].evidence["enclosure"]
+    assert res["area"].verdict is None and res["fine"].verdict is True
+    assert a["lower"] <= b["lower"] <= b["upper"] <= a["upper"]
+    assert "refined 2 level(s)" in res["fine"].detail
+
+
+def test_claims_on_maps_without_a_mapper_are_undecided(tmp_path):
+    res = run_maps(tmp_path, MAPS_HEAD + WA + AREA, with_mapper=False)
+    for r in res.values():
+        assert r.verdict is None and r.status == "undecided"
+        assert "no map builder was given" in r.detail and "\n" not in r.line()
+
+
+def test_the_measure_enclosure_holds_the_fast_maps_region_measure():
+    """Two methods: octree's label regions (and unresolved pieces) of a label,
+    summed, lie in certify's proved enclosure of the label's measure."""
+    from certify.bounds import matches, measure_enclosure
+    from certify.maps import certify_map
+    from octree.regions import label_regions
+    for name, space, sl, depth, label in (
+            ("rpr2prr", "workspace", "y=0.5", 8, {"sp_sign": 1, "dkp": 4}),
+            ("rpr2prr", "workspace", "y=0.5", 8, {"dkp": 2}),
+            ("fivebar", "joint", None, 7, {"dkp": 2})):
+        m, _ = mapper(name)(space, sl, depth)
+        lr = label_regions(m)
+        fast = sum(r.measure for r in lr.regions if matches(r.label, True, label)[0]) \
+            + sum(u["measure"] for u in lr.unresolved if matches(u["label"], True, label)[0])
+        enc = measure_enclosure(m, certify_map(m), label)
+        assert enc.lower <= fast <= enc.upper, (name, label, enc, fast)
+        assert fast == pytest.approx(enc.fast)
+        assert enc.upper - enc.lower < 0.1 * enc.domain
+
+
+# a synthetic map and certificate: the W-aspect bound's pieces
+class _Region:
+    def __init__(self, periodic):
+        self.space, self.ndim, self.periodic = 0, 2, periodic
+        self.lo, self.hi = np.zeros(2), np.ones(2)
+
+
+class _Map:
+    def __init__(self, signs_grid, periodic=(False, False)):
+        n = signs_grid.shape[0]
+        self.region = _Region(periodic)
+        cells = [(i, j) for i in range(n) for j in range(n)]
+        self.coords = np.array(cells, dtype=np.int64)
+        self.level = np.full(len(cells), int(np.log2(n)), dtype=np.int8)
+        self.label = np.full(len(cells), -1, dtype=np.int16)
+        self.n_leaves = len(cells)
+        # (reach, sign of det A): 2 = proved +, -2 proved -, -1 unreachable, 0 open
+        g = [signs_grid[i, j] for i, j in cells]
+        self.signs = np.array([(1, 1) if v == 2 else (1, -1) if v == -2 else
+                               (-1, 0) if v == -1 else (0, 0) for v in g], dtype=np.int8)
+
+
+class _Cert:
+    def __init__(self, m):
+        self.signs = m.signs
+        self.status = np.zeros(m.n_leaves, dtype=np.int8)
+
+
+@pytest.mark.parametrize("grid,periodic,want", [
+    # two + pieces apart: a column of proved - between them, and the edges
+    ([[2, -2, 2], [2, -2, 2], [2, -2, 2]], (False, False), {1: 2, -1: 1}),
+    # the column between them not proved: one piece (they may join there)
+    ([[2, 0, 2], [2, -2, 2], [2, -2, 2]], (False, False), {1: 1, -1: 1}),
+    # glued across a periodic axis (axis 1): the two + columns meet at the cut
+    ([[2, -2, 2], [2, -2, 2], [2, -2, 2]], (False, True), {1: 1, -1: 1}),
+    # two + leaves touching at a corner only, the other two open: one piece
+    ([[2, 0, -1], [0, 2, -1], [-1, -1, -1]], (False, False), {1: 1, -1: 0}),
+    # ... and with the other two proved -: still one (closed boxes share the corner)
+    ([[2, -2, -1], [-2, 2, -1], [-1, -1, -1]], (False, False), {1: 1, -1: 1}),
+])
+def test_w_aspect_pieces_apart_on_a_synthetic_map(grid, periodic, want):
+    from certify.bounds import w_aspect_bound
+    g = np.array(grid)
+    n = 4                                       # the leaves tile a 4 x 4 grid
+    full = np.full((n, n), -1)
+    full[:3, :3] = g
+    if periodic[1]:
+        full = np.full((n, n), -1)
+        full[:3, :3] = g
+        full[3, :] = -1
+        full[:, 3] = full[:, 2]                  # the column at the cut, + again
+    m = _Map(full, periodic)
+    b = w_aspect_bound(m, _Cert(m), m.signs)
+    assert b.by_sign == want and b.lower == sum(want.values()) and b.signs_present == \
+        sum(v > 0 for v in want.values())
+
+
+def test_a_w_aspect_bound_without_the_seam_counts_signs_only():
+    from certify.bounds import w_aspect_bound
+    m = _Map(np.array([[2, -2, 2, -1], [2, -2, 2, -1], [2, -2, 2, -1], [-1, -1, -1, -1]]),
+             (False, True))
+    b = w_aspect_bound(m, _Cert(m))
+    assert b.method == "signs present" and b.lower == 2
+
+
+# malformed claims on maps: one line naming the claim, exit 2 from the CLI
+@pytest.mark.parametrize("claim,words", [
+    (AREA.replace('space = "workspace"', 'space = "pose"'), ["'area'", "space"]),
+    (AREA.replace("sp_sign = 1 }", "sp_sgn = 1 }"), ["'area'", "sp_sgn", "not a field"]),
+    (AREA.replace("sp_sign = 1 }", "sp_sign = 2 }"), ["'area'", "sp_sign", "1 or -1"]),
+    (AREA.replace("reachable = true, sp_sign = 1", "reachable = false, sp_sign = 1"),
+     ["'area'", "unreachable"]),
+    (AREA.replace("tolerance = 0.2", "tolerance = -1"), ["'area'", "tolerance"]),
+    (AREA.replace("tolerance = 0.2\n", ""), ["'area'", "missing field 'tolerance'"]),
+    (AREA.replace('value = "6*pi"', 'value = "6*tau"'), ["'area'", "value"]),
+    (AREA.replace("depth = 10", "depth = 40"), ["'area'", "depth"]),
+    (AREA.replace('slice = "y=0.5"', 'slice = "rho1=1"'), ["'area'", "cannot slice"]),
+    (AREA.replace('space = "workspace"', 'space = "joint"').replace(
+        'slice = "y=0.5"', 'slice = "rho1=1"').replace(
+        "reachable = true, sp_sign = 1", "mode = [1]"), ["'area'", "mode", "2 signs"]),
+    (WA.replace("depth = 8", "depth = 8\nlevels = 9"), ["'wa'", "levels"]),
+    (WA.replace("depth = 8", "depth = 8\nmode = [1, 1, 1]"), ["'wa'", "not a working mode"]),
+    (WA.replace("depth = 8", "depth = 8\nspace = \"joint\""), ["'wa'", "unknown field"]),
+    (UD.replace('alpha2 = { tan_half = "-1/10" }, ', "", 1), ["'ud'", "point 1"]),
+    (UD.replace('relation = "at_least"', 'relation = "at_most"'), ["'ud'", "relation"]),
+])
+def test_a_malformed_claim_on_maps_is_one_line(tmp_path, monkeypatch, claim, words):
+    monkeypatch.setattr(cl, "check", lambda *a: pytest.fail("computed before validation"))
+    p = write(tmp_path, HEAD + GOOD + claim)
+    with pytest.raises(InputError) as e:
+        cl.verify_claims("rpr2prr", p)
+    msg = str(e.value)
+    assert "\n" not in msg and str(p) in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_the_five_bar_workspace_needs_a_mode(tmp_path):
+    text = shipped_text("fivebar")
+    old = 'space = "workspace"\nmode = [1, -1]\n'
+    assert old in text
+    with pytest.raises(InputError) as e:
+        cl.verify_claims("fivebar", write(tmp_path, text.replace(old, 'space = "workspace"\n')))
+    assert "'workspace_area'" in str(e.value) and "depend on the working mode" in str(e.value)
+
+
+def test_udom_verify_builds_the_maps_and_refuses_a_malformed_one(tmp_path, capsys):
+    from octree.cli import main
+    p = write(tmp_path, MAPS_HEAD + WA + AREA)
+    assert main(["verify", "--mechanism", "rpr2prr", "--claims", str(p), "--quiet"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == "2 true of 2" and all(line.startswith("TRUE") for line in out[:-1])
+    bad = write(tmp_path, MAPS_HEAD + AREA.replace("sp_sign = 1 }", "dkp_pos = 1 }"), "b.toml")
+    assert main(["verify", "--mechanism", "rpr2prr", "--claims", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'area'" in err[0] and "dkp_pos" in err[0]

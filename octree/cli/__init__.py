@@ -378,11 +378,16 @@ def cmd_verify(args) -> int:
     (:func:`certify.claims.verify_claims`); exit 1 when one is false."""
     from certify.claims import verify_claims
     from certify.mechanism import DEFAULT, load, parse_params
+    from ..claims import claim_mapper
 
-    mech = load(args.mechanism or DEFAULT).with_params(parse_params(args.param))
+    name = args.mechanism or DEFAULT
+    mech = load(name).with_params(parse_params(args.param))
+    # the claims on maps (W-aspects, uniqueness domains, measures) get their
+    # maps from octree; certify proves them (certify.maps.certify_map)
+    mapper = claim_mapper(mech, quiet=True, dedicated=name == DEFAULT)
     with _steps(args, 1, "verify") as step:
         step(f"checking the claims of {args.claims}")
-        results = verify_claims(mech, args.claims)
+        results = verify_claims(mech, args.claims, mapper=mapper)
     failed = any(r.verdict is False for r in results)
     if args.json:
         print(json.dumps({"mechanism": mech.name, "claims": [r.as_json() for r in results],
@@ -923,7 +928,7 @@ def parser() -> argparse.ArgumentParser:
                         "mechanism: true / false / undecided, with the evidence")
     vf.add_argument("--claims", required=True,
                     help="the claims file (.toml), or a shipped one by name: rpr2prr, "
-                         "3rpr, fivebar (docs/claims.md)")
+                         "3rpr, fivebar (docs/cli.md, udom verify)")
     vf.add_argument("--json", action="store_true", help="one JSON object on stdout")
     vf.add_argument("--quiet", action="store_true", help="no progress display")
     mech_options(vf)
