@@ -452,11 +452,14 @@ def long_budget(level: int, depth: int | None) -> int:
     often and costs less; a box of the last level left open stays an unproved
     leaf. So the whole budget (:data:`certify.fibre.FULL_SYSTEM_BUDGET`) goes
     to the last level (and to every box when ``depth`` is None: refinements
-    and joins), and :data:`LONG_ABOVE_LAST` to the boxes above it: on the
-    3-RPR's joint slice the map takes half the time, with a few more leaves and
-    the same unproved leaves at the last level (docs/performance.md). No long
-    test above the last level was a little faster but left more leaves and
-    more unproved ones; a budget divided by 4 a level up, slower than 300.
+    and joins), and :data:`LONG_ABOVE_LAST` to the boxes above it. On the
+    3-RPR's joint slice rho1 = 17 the map takes 8-12 % less time with 12-15 %
+    more leaves and the same unproved leaves at the last level
+    (``benchmarks/bench_long_budget.py``). Most of what is left is the last
+    level's boxes whose count is constant but which the long test cannot
+    prove, each spending the whole budget: at depth 10, 1,842 boxes whose
+    17 x 17 grid of float counts has one count, most of them within 5 of the
+    edges rho2 = 0 and rho3 = 0 of that slice.
     """
     if depth is None or level >= depth:
         return fb.FULL_SYSTEM_BUDGET
