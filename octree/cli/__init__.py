@@ -36,6 +36,8 @@ class _Parser(argparse.ArgumentParser):
         return super().format_help()
 
 
+from .options import (add_geometry_option, add_json_option, add_mechanism_options,
+                      add_plot_option, add_quiet_option, add_report_options)
 from .outputs import FOLDER, MAP_FILE, PLOT_FILE, check_outputs
 
 
@@ -786,19 +788,6 @@ def parser() -> argparse.ArgumentParser:
                 "Chablat, Moroz and Wenger.")
     p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    def mech_options(q, modes=False):
-        q.add_argument("--mechanism", default=None,
-                       help="a built-in (rpr2prr, the default; 3rpr; fivebar) or a .toml "
-                       "file (see docs/mechanisms.md)")
-        q.add_argument("--param", default=None,
-                       help="geometry parameters NAME=VALUE,... (exact decimals or "
-                       "fractions; for rpr2prr the same as --geometry)")
-        if modes:
-            q.add_argument("--mode", type=int, default=0,
-                           help="working mode of a workspace map (index into 'udom derive'"
-                           "'s list; default 0; all modes agree where the derivation "
-                           "proves it)")
     mp = sub.add_parser("map", help="subdivide a space or slice and list its regions")
     mp.add_argument("space", help="workspace or joint")
     mp.add_argument("--slice", help="fix one coordinate, e.g. y=0.5 or "
@@ -807,33 +796,31 @@ def parser() -> argparse.ArgumentParser:
                     help="maximum level, >= 1 (default 10)")
     mp.add_argument("--min-depth", type=_depth, default=None,
                     help="no leaf above this level (default min(4, depth))")
-    mp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
+    add_geometry_option(mp)
     mp.add_argument("-o", "--output", help="save the map to FILE.npz")
-    mp.add_argument("--plot", help="draw the slice to FILE.png (or .pdf, .svg)")
-    mp.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    mp.add_argument("--quiet", action="store_true", help="no progress bar")
-    mech_options(mp, modes=True)
+    add_plot_option(mp, "draw the slice")
+    add_report_options(mp)
+    add_mechanism_options(mp, modes=True)
     mp.add_argument("--vtk", metavar="FILE.vtu",
                     help="write the leaves as a VTK unstructured grid for ParaView "
                          '(needs pip install "udom[viz]")')
     mp.set_defaults(func=cmd_map, outputs={"output": MAP_FILE, "plot": PLOT_FILE,
                                            "vtk": ".vtu"})
     me = sub.add_parser("mechanisms", help="list the built-in mechanisms")
-    me.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_json_option(me)
     me.set_defaults(func=cmd_mechanisms)
     de = sub.add_parser("derive", help="derive a mechanism's polynomials exactly and "
                         "print them with the facts checked")
-    de.add_argument("--mechanism", default=None, help="built-in name or .toml file")
-    de.add_argument("--param", default=None, help="geometry NAME=VALUE,...")
+    add_mechanism_options(de)
     de.add_argument("--slice", default=None, help="fix a length joint for the "
                     "discriminant, e.g. rho1=17")
-    de.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    add_json_option(de)
     de.set_defaults(func=cmd_derive)
     rg = sub.add_parser("regions", help="list the regions of a saved map")
     rg.add_argument("file", help="a map saved by 'udom map ... -o FILE.npz'")
-    rg.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    rg.add_argument("--plot", help="draw the slice (a 2D map) to FILE.png (or .pdf, .svg)")
-    rg.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json_option(rg)
+    add_plot_option(rg, "draw the slice (a 2D map)")
+    add_quiet_option(rg)
     rg.set_defaults(func=cmd_regions, outputs={"plot": PLOT_FILE})
     ce = sub.add_parser("certify", help="prove or refute every leaf of a saved map")
     ce.add_argument("file", help="a map saved by 'udom map ... -o FILE.npz'")
@@ -846,18 +833,16 @@ def parser() -> argparse.ArgumentParser:
                     help="with --refine: stop splitting after this many seconds (> 0)")
     ce.add_argument("-o", "--output", help="save the certified map (status per leaf) "
                     "to FILE.npz")
-    ce.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    ce.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_report_options(ce)
     ce.set_defaults(func=cmd_certify, outputs={"output": MAP_FILE})
     cu = sub.add_parser("cusps", help="certified cusp points of a joint slice")
     cu.add_argument("--slice", default=None,
                     help="a joint slice NAME=VALUE of a 3-DOF mechanism (RPR-2PRR: "
                          "alpha2=VALUE, default alpha2=asin(1/6), the paper's; 3-RPR: "
                          "e.g. rho1=17); none for a 2-DOF mechanism")
-    cu.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    cu.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    cu.add_argument("--quiet", action="store_true", help="no progress display")
-    mech_options(cu)
+    add_geometry_option(cu)
+    add_report_options(cu)
+    add_mechanism_options(cu)
     cu.set_defaults(func=cmd_cusps)
     an = sub.add_parser("analyze", help="basic regions, uniqueness domains, the paper's claims")
     an.add_argument("--slice", default=None,
@@ -870,10 +855,9 @@ def parser() -> argparse.ArgumentParser:
     an.add_argument("--mode", type=int, action="append", default=None,
                     help="with --mechanism: a working mode to analyse (index into "
                          "'udom derive''s list; repeat for several; default all)")
-    an.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    an.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    an.add_argument("--quiet", action="store_true", help="no progress bar")
-    mech_options(an)
+    add_geometry_option(an)
+    add_report_options(an)
+    add_mechanism_options(an)
     an.set_defaults(func=cmd_analyze)
     tr = sub.add_parser("trajectory", help="analyse a path of poses in a workspace slice")
     tr.add_argument("--slice", default=None,
@@ -885,11 +869,10 @@ def parser() -> argparse.ArgumentParser:
     tr.add_argument("--depth", type=_map_depth, default=10,
                     help="depth of the fast map that locates the path's basic regions "
                     "(default 10; the crossings are proved whatever the depth)")
-    tr.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    tr.add_argument("--plot", help="workspace and joint panels to FILE.png (or .pdf, .svg)")
-    tr.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    tr.add_argument("--quiet", action="store_true", help="no progress bar")
-    mech_options(tr, modes=True)
+    add_geometry_option(tr)
+    add_plot_option(tr, "workspace and joint panels")
+    add_report_options(tr)
+    add_mechanism_options(tr, modes=True)
     tr.set_defaults(func=cmd_trajectory, outputs={"plot": PLOT_FILE})
     lp = sub.add_parser("loop", help="certified lift of a loop around a cusp point")
     lp.add_argument("--slice", default=None,
@@ -901,12 +884,10 @@ def parser() -> argparse.ArgumentParser:
     lp.add_argument("--radius", type=_positive("--radius", "a length"), default=None,
                     help="the circle's radius in the (rho1, alpha3) plane (default 0.1, "
                     "or less than half the distance to the next cusp)")
-    lp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    lp.add_argument("--plot", help="joint loop and workspace lift to FILE.png "
-                    "(or .pdf, .svg)")
-    lp.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    lp.add_argument("--quiet", action="store_true", help="no progress display")
-    mech_options(lp)
+    add_geometry_option(lp)
+    add_plot_option(lp, "joint loop and workspace lift")
+    add_report_options(lp)
+    add_mechanism_options(lp)
     lp.set_defaults(func=cmd_loop, outputs={"plot": PLOT_FILE})
     fg = sub.add_parser("figures", help="write every figure of the paper, recomputed, as PNG",
                         epilog=_figure_names)
@@ -916,22 +897,20 @@ def parser() -> argparse.ArgumentParser:
     fg.add_argument("--only", help="comma-separated figure names (listed below)")
     fg.add_argument("--depth-3d", type=_depth, default=None,
                     help="octree depth of spaces_3d (default min(--depth - 3, 7))")
-    fg.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_quiet_option(fg)
     fg.set_defaults(func=cmd_figures, outputs={"output": FOLDER})
     vp = sub.add_parser("verify-paper", help="exact checks of the paper's polynomials")
-    vp.add_argument("--geometry", help="l2=3,l3=3,a=1,b=1 (the paper's, default)")
-    vp.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    vp.add_argument("--quiet", action="store_true", help="no progress display")
-    mech_options(vp)
+    add_geometry_option(vp)
+    add_report_options(vp)
+    add_mechanism_options(vp)
     vp.set_defaults(func=cmd_verify_paper)
     vf = sub.add_parser("verify", help="check a paper's claims (a TOML claims file) on a "
                         "mechanism: true / false / undecided, with the evidence")
     vf.add_argument("--claims", required=True,
                     help="the claims file (.toml), or a shipped one by name: rpr2prr, "
                          "3rpr, fivebar (docs/cli.md, udom verify)")
-    vf.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    vf.add_argument("--quiet", action="store_true", help="no progress display")
-    mech_options(vf)
+    add_report_options(vf)
+    add_mechanism_options(vf)
     vf.set_defaults(func=cmd_verify)
     from .atlas import add_parser as _add_atlas
     _add_atlas(sub)

@@ -13,6 +13,7 @@ from certify.mechanism import DEFAULT, load, parse_params
 from ..atlas import (DEFAULT_DEPTH, AtlasSpec, is_paper_robot, parse_vary, plot_atlas,
                      run_atlas)
 from ..export import require
+from .options import add_design_options, add_plot_option, add_report_options
 from .outputs import PLOT_FILE
 
 
@@ -32,14 +33,8 @@ def add_parser(sub) -> None:
     """Register ``udom atlas`` on the CLI's subparsers."""
     at = sub.add_parser("atlas", help="a grid of geometries, each analysed (on Dask); "
                         "results to Parquet")
-    at.add_argument("--mechanism", default=None,
-                    help="built-in name (rpr2prr, the default; 3rpr; fivebar) or .toml file")
-    at.add_argument("--vary", required=True,
-                    help="one or two parameters NAME=START:STOP:COUNT,..., e.g. "
-                         "a=0.25:2:40,b=0.25:2:40")
-    at.add_argument("--param", default=None,
-                    help="the other parameters, fixed: NAME=VALUE,... (default: the "
-                         "mechanism's)")
+    add_design_options(at, "one or two parameters NAME=START:STOP:COUNT,..., e.g. "
+                           "a=0.25:2:40,b=0.25:2:40")
     at.add_argument("--slice", default=None,
                     help="joint slice of the cusp search and the DKP map (RPR-2PRR: "
                          "alpha2=VALUE, default alpha2=asin(1/6); 3-RPR: e.g. rho1=17; "
@@ -61,9 +56,8 @@ def add_parser(sub) -> None:
                          "thousands of cores: the scheduler costs a few ms per task)")
     at.add_argument("--overwrite", action="store_true",
                     help="start again (default: resume, keeping finished designs)")
-    at.add_argument("--plot", default=None, help="draw the atlas to FILE.png (or .pdf, .svg)")
-    at.add_argument("--json", action="store_true", help="one JSON summary on stdout")
-    at.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plot_option(at, "draw the atlas")
+    add_report_options(at)
     # both paths are checked before the command runs (outputs.check_outputs): -o a
     # .parquet in a writable folder, --plot a picture format matplotlib writes
     at.set_defaults(func=cmd_atlas, outputs={"output": ".parquet", "plot": PLOT_FILE})
@@ -76,14 +70,9 @@ def add_cells_parser(sub) -> None:
     ce = sub.add_parser("cells", help="certified cells of a design plane: the curves where "
                         "the cusp count of a joint slice can change (exact), each cell's "
                         "count (certified); results to Parquet")
-    ce.add_argument("--mechanism", default=None,
-                    help="built-in name (rpr2prr, the default) or .toml file")
-    ce.add_argument("--vary", required=True,
-                    help="the two parameters of the plane NAME=LO:HI,NAME=LO:HI, e.g. "
-                         "a=0.1:2.2,b=0:3.2")
-    ce.add_argument("--param", default=None,
-                    help="the other parameters, fixed: NAME=VALUE,... (default: the "
-                         "mechanism's)")
+    # the exact derivation takes the RPR-2PRR's structure only (certify.cells.cusp_system)
+    add_design_options(ce, "the two parameters of the plane NAME=LO:HI,NAME=LO:HI, e.g. "
+                           "a=0.1:2.2,b=0:3.2", built_ins="rpr2prr, the default")
     ce.add_argument("--slice", default=None,
                     help="the joint slice, an exact value (RPR-2PRR default "
                          "alpha2=asin(1/6))")
@@ -96,9 +85,8 @@ def add_cells_parser(sub) -> None:
     ce.add_argument("--max-boxes", default=None,
                     help="box budget of each cell's cusp search (default: the search's own)")
     ce.add_argument("-o", "--output", required=True, help="the cells, FILE.parquet")
-    ce.add_argument("--plot", default=None, help="draw the cells to FILE.png (or .pdf, .svg)")
-    ce.add_argument("--json", action="store_true", help="one JSON summary on stdout")
-    ce.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plot_option(ce, "draw the cells")
+    add_report_options(ce)
     ce.set_defaults(func=cmd_cells, outputs={"output": ".parquet", "plot": PLOT_FILE})
 
 
