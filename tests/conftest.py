@@ -11,6 +11,20 @@ import pytest
 from octree import Geometry, build_map
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+# Every process of the suite imports the packages of this checkout, as the tests
+# themselves do (``python -m pytest`` puts the working directory first on the
+# path): the warm-up (``python tests/warmup.py``), ``python -m octree`` and the
+# ``udom`` script that the docs' pipelines run, ``benchmarks/run.py``. Without
+# this, after ``pip install .`` (not editable, what CI and the README do) those
+# imported the installed copy in site-packages, whose kernels Numba caches in a
+# folder of their own (its cache is per source directory): the warm-up compiled
+# that copy for nothing and the workers compiled every kernel again (measured on
+# a fresh clone: the warm-up's 358-614 s, then one test 529 s compiling).
+_paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+if str(ROOT) not in _paths:
+    os.environ["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + _paths)
 
 
 @pytest.hookimpl(tryfirst=True)
