@@ -45,14 +45,18 @@ def pytest_sessionstart(session):
     def run(group):
         r = subprocess.run([sys.executable, str(HERE / "warmup.py"), *group],
                            capture_output=True, text=True, env=os.environ.copy())
-        return group, r.returncode, r.stderr
+        return group, r.returncode, r.stderr, r.stdout
 
     with ThreadPoolExecutor(len(GROUPS)) as pool:
         done = list(pool.map(run, GROUPS))
     failed = [f"{'+'.join(g)}: {err.strip().splitlines()[-1] if err.strip() else rc}"
-              for g, rc, err in done if rc != 0]
+              for g, rc, err, _ in done if rc != 0]
+    # each stack's seconds, as warmup.py prints them ("name seconds" lines)
+    times = ["; ".join(" then ".join(f"{line.split()[0]} {line.split()[1]} s"
+                                     for line in out.splitlines() if len(line.split()) == 2)
+                       for *_, out in done)]
     sys.stderr.write(f"kernels compiled in {time.perf_counter() - t0:.0f} s ("
-                     + "; ".join(" then ".join(g) for g in GROUPS) + ")"
+                     + "; ".join(times) + ")"
                      + (f"; failed: {failed}" if failed else "") + "\n")
 
 

@@ -15,7 +15,9 @@ STACKS = {}
 #: stack that needs another's kernels comes after it in the same process (the
 #: provers certify fast maps of mechanisms: in a process of their own they
 #: compiled the fast map's kernels again, beside the stack compiling them)
-GROUPS = (("generic", "provers"), ("paper", "cusps", "atlas"))
+#: (measured on a fresh clone, 2 cores: generic 215 s then provers 147 s; paper 189,
+#: cusps 17, atlas 26 s, then paths in the other process's last minutes)
+GROUPS = (("generic", "provers"), ("paper", "cusps", "atlas", "paths"))
 
 
 def stack(fn):
@@ -101,6 +103,25 @@ def atlas():
     run_design(AtlasSpec(fb, parse_vary("d=4/5:4/5:1", fb), None, depth=3), {"d": "4/5"})
 
 
+@stack
+def paths():
+    """Certified paths (the paper's Fig. 10, a five-bar segment) and the
+    RPR-2PRR's float kinematics (det A at poses), which the tests of paths,
+    trajectories and the model call."""
+    import numpy as np
+
+    from certify.mechanism import load
+    from certify.paths import certify_path, certify_path_mechanism
+    from octree import det_a
+    certify_path([(-1, 1), (0, 0.5), (1, -1), (0.5, -2)])
+    det_a(np.array([[0.5, 0.5, 0.3], [-0.2, 0.5, 1.0]]))
+    certify_path_mechanism(load("fivebar"), np.array([[0.1, 0.2], [0.3, 0.1]]), None, 0)
+
+
 if __name__ == "__main__":
+    import time
     for name in sys.argv[1:]:
+        t0 = time.perf_counter()
         STACKS[name]()
+        # read by tests/conftest.py, which prints each stack's seconds
+        print(f"{name} {time.perf_counter() - t0:.0f}", flush=True)
