@@ -408,6 +408,19 @@ GOOD = '[[claim]]\nid = "ok"\nsource = "IV.B"\nkind = "det_a"\nrelation = "equal
        'polynomial = "y*c - 2*x*sin(phi) + sin(phi)*c"\n'
 
 
+def _refused_in_one_line(tmp_path, monkeypatch, claim, words):
+    """The claim after a good one: refused in one line naming the file and
+    ``words``, before anything is computed (the whole file is validated first)."""
+    monkeypatch.setattr(cl, "check", lambda *a: pytest.fail("computed before validation"))
+    p = write(tmp_path, HEAD + GOOD + claim)
+    with pytest.raises(InputError) as e:
+        cl.verify_claims("rpr2prr", p)
+    msg = str(e.value)
+    assert "\n" not in msg and str(p) in msg
+    for w in words:
+        assert w in msg, msg
+
+
 @pytest.mark.parametrize("claim,words", [
     ('[[claim]]\nid = "k"\nsource = "s"\nkind = "dkp_polynomial"\n', ["'k'", "unknown kind"]),
     ('[[claim]]\nid = "k"\nsource = "s"\nkind = "det_a"\nrelation = "equal"\n'
@@ -444,16 +457,7 @@ GOOD = '[[claim]]\nid = "ok"\nsource = "IV.B"\nkind = "det_a"\nrelation = "equal
      'scope = "generic"\n', ["'k'", "scope"]),
 ])
 def test_a_malformed_claim_is_one_line_naming_it(tmp_path, monkeypatch, claim, words):
-    # the good claim comes first: nothing may be computed before the whole
-    # file is validated
-    monkeypatch.setattr(cl, "check", lambda *a: pytest.fail("computed before validation"))
-    p = write(tmp_path, HEAD + GOOD + claim)
-    with pytest.raises(InputError) as e:
-        cl.verify_claims("rpr2prr", p)
-    msg = str(e.value)
-    assert "\n" not in msg and str(p) in msg
-    for w in words:
-        assert w in msg, msg
+    _refused_in_one_line(tmp_path, monkeypatch, claim, words)
 
 
 @pytest.mark.parametrize("text,words", [
@@ -746,14 +750,7 @@ def test_a_w_aspect_bound_without_the_seam_counts_signs_only():
     (UD.replace('relation = "at_least"', 'relation = "at_most"'), ["'ud'", "relation"]),
 ])
 def test_a_malformed_claim_on_maps_is_one_line(tmp_path, monkeypatch, claim, words):
-    monkeypatch.setattr(cl, "check", lambda *a: pytest.fail("computed before validation"))
-    p = write(tmp_path, HEAD + GOOD + claim)
-    with pytest.raises(InputError) as e:
-        cl.verify_claims("rpr2prr", p)
-    msg = str(e.value)
-    assert "\n" not in msg and str(p) in msg
-    for w in words:
-        assert w in msg, msg
+    _refused_in_one_line(tmp_path, monkeypatch, claim, words)
 
 
 def test_the_five_bar_workspace_needs_a_mode(tmp_path):
