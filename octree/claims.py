@@ -21,7 +21,25 @@ prints; any other mechanism through :mod:`octree.generic`.
 """
 from __future__ import annotations
 
+from fractions import Fraction
+
 from certify.mechanism import DEFAULT, Mechanism
+
+
+def dedicated_exactly(mech: Mechanism) -> bool:
+    """Can the RPR-2PRR's dedicated kernels map ``mech`` itself?
+
+    They take the four lengths as floats, which are the geometry exactly
+    (:class:`certify.geometry.Geometry`): a built-in ``rpr2prr`` whose
+    parameters are all floats (``3``, ``1/2``) is mapped by them, one with a
+    parameter such as ``1/3`` by :mod:`octree.generic`, which encloses it, so
+    that a verdict is never about the neighbouring float robot.
+    """
+    if mech.name != DEFAULT:
+        return False
+    # the four lengths only: the derived rho_max is the dedicated kernels' own
+    return all(Fraction(float(mech.param_values[k])) == mech.param_values[k]
+               for k in mech.geometry_dict())
 
 
 def claim_mapper(mech: Mechanism, *, quiet: bool = True, dedicated: bool | None = None):
@@ -34,7 +52,7 @@ def claim_mapper(mech: Mechanism, *, quiet: bool = True, dedicated: bool | None 
         No progress display while maps are built.
     dedicated : bool, optional
         Map with the RPR-2PRR's dedicated kernels (default: for the built-in
-        ``rpr2prr`` only).
+        ``rpr2prr`` with float parameters only, :func:`dedicated_exactly`).
 
     Returns
     -------
@@ -44,14 +62,15 @@ def claim_mapper(mech: Mechanism, *, quiet: bool = True, dedicated: bool | None 
         another claim built gets the same object.
     """
     if dedicated is None:
-        dedicated = mech.name == DEFAULT
+        dedicated = dedicated_exactly(mech)
     maps, counts = {}, {}
 
     def build(space, slice_text, depth, mode, levels):
         if dedicated:
             from certify.geometry import Geometry
             from .subdivision import build_map
-            # the parameters as udom map --param gives them to --geometry (exact)
+            # the parameters as udom map --param gives them to --geometry
+            # (floats, exactly: dedicated_exactly)
             geom = Geometry.parse(",".join(f"{k}={mech.param_values[k]}"
                                            for k in mech.geometry_dict()))
             m = build_map(space, slice_text, geom=geom, depth=depth, quiet=quiet)

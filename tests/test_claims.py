@@ -772,3 +772,16 @@ def test_udom_verify_builds_the_maps_and_refuses_a_malformed_one(tmp_path, capsy
     assert main(["verify", "--mechanism", "rpr2prr", "--claims", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'area'" in err[0] and "dkp_pos" in err[0]
+
+
+def test_the_dedicated_kernels_map_only_a_float_geometry():
+    # the dedicated kernels take l2, l3, a, b as floats: a claim about a = 1/3
+    # must not be decided on the neighbouring float robot, so it is mapped by
+    # the generic pipeline, which encloses 1/3 (a = 1/2 is a float: dedicated)
+    from octree.claims import claim_mapper, dedicated_exactly
+    m = load("rpr2prr")
+    assert dedicated_exactly(m) and dedicated_exactly(m.with_params({"a": "1/2"}))
+    assert not dedicated_exactly(m.with_params({"a": "1/3"}))
+    assert not dedicated_exactly(load("3rpr"))
+    mp, _ = claim_mapper(m.with_params({"a": "1/3"}))("workspace", "y=0.5", 3)
+    assert mp.extra.get("mechanism") == "rpr2prr"      # a map of the generic pipeline
