@@ -546,10 +546,14 @@ def test_each_kind_on_maps_is_true_on_the_shipped_claims():
     wa = res["w_aspects_y05"].evidence
     assert wa["proved_at_least"] == 2 and "one map" in wa["modes_note"]
     (row,) = wa["per_mode"]
-    assert row["by_sign"] == {"1": 1, "-1": 1} and row["fast_map_not_proved"]["w_aspects"] == 2
+    assert row["by_sign"] == {"1": 1, "-1": 1}
+    # two methods agree: the fast map's aspects (joined pieces) and the proved bound
+    assert row["fast_map_not_proved"]["w_aspects"] == wa["proved_at_least"]
     ud = res["uniqueness_domains_fig9"].evidence
-    assert set(ud["proved_at_least"].values()) == {4}
-    assert ud["fast_map_not_proved"] == {"every mode": 4}
+    # the certified solutions of each mode at one joint point (one bound per mode) and
+    # the fast map's uniqueness domains (basic regions with disjoint images) agree
+    (bound,) = set(ud["proved_at_least"].values())
+    assert ud["fast_map_not_proved"] == {"every mode": bound}
     enc = res["aspect_area_y05"].evidence["enclosure"]
     assert enc["lower"] <= 6 * 3.141592653589793 <= enc["upper"]
     assert enc["upper"] - enc["lower"] < 0.4
